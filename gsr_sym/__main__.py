@@ -1,0 +1,3 @@
+from gsr_sym.cli import entry
+
+entry()

@@ -1,0 +1,253 @@
+"""The action language: the paper's "action type + target object" commands.
+
+Accepted forms (verbs are case-insensitive; object ids are matched exactly):
+
+=======================  =========================================================
+command                  also written as
+=======================  =========================================================
+``pick X``               ``pick up X``, ``grasp X``
+``place on X``           ``put on X``, ``place onto X``, ``place on top of X``
+``place inside X``       ``put in X``, ``place in X``, ``put inside X``, ``… into X``
+``open X``               
+``close X``              
+``turn on X``            ``switch on X``
+``turn off X``           ``switch off X``
+``END``                  ``Task End``, ``done``
+=======================  =========================================================
+
+The held object is implied for place; ``place X on Y`` is also read, and X
+must then be the held object.  A structured action is ``{"action": "pick",
+"args": ["X"]}`` (action names ``pick``, ``place_on``, ``place_inside``,
+``open``, ``close``, ``turn_on``, ``turn_off``, ``end``; ``-`` or a space may
+stand for ``_``).  A ground PDDL action ``(pick x table)`` is read too.
+
+**Where the action is taken from in a whole LLM reply** (:func:`extract`): the
+text after the last ``Action:`` (or ``Next action:``, ``Answer:``) marker when
+there is one, else the last non-empty line.  Markdown backticks, bold, quotes,
+a leading ``LLM:``, list bullets and a trailing full stop are stripped.  If that
+text holds several commands (split at new lines, ``;``, ``,``, ``then`` and
+``and``), the outcome is :attr:`ParseStatus.MULTI_ACTION`.
+"""
+
+from __future__ import annotations
+
+import enum
+import re
+from collections.abc import Collection, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from gsr_sym._suggest import closest
+
+VERBS = ("pick", "place_on", "place_inside", "open", "close", "turn_on", "turn_off", "end")
+#: How each verb reads in sentences.
+VERB_TEXT = {"pick": "pick", "place_on": "place on", "place_inside": "place inside", "open": "open",
+             "close": "close", "turn_on": "turn on", "turn_off": "turn off", "end": "END"}
+ARITY = {"pick": 1, "place_on": 1, "place_inside": 1, "open": 1, "close": 1, "turn_on": 1, "turn_off": 1, "end": 0}
+
+_OBJ = r"(?P<obj>\S+)"
+_PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
+    (verb, re.compile(rf"^(?:{pat})$", re.IGNORECASE)) for verb, pat in (
+        ("end", r"end|task\s+end|task\s+ended|done|finish(?:ed)?|stop"),
+        ("pick", rf"(?:pick(?:\s+up)?|grasp|grab)\s+{_OBJ}"),
+        ("place_inside", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:inside|in|into)\s+{_OBJ}"),
+        ("place_on", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:on\s+top\s+of|onto|on)\s+{_OBJ}"),
+        ("open", rf"open\s+{_OBJ}"),
+        ("close", rf"close\s+{_OBJ}"),
+        ("turn_on", rf"(?:turn|switch)\s+on\s+{_OBJ}"),
+        ("turn_off", rf"(?:turn|switch)\s+off\s+{_OBJ}"),
+    ))
+_VERB_WORDS = re.compile(r"^(?:pick|grasp|grab|place|put|open|close|turn|switch|end|task|done|move|push|pull|"
+                         r"pour|wipe|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
+_MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:[ \t]*", re.IGNORECASE)
+_SPLIT = re.compile(r"\s*(?:\n|;|,|\band then\b|\bthen\b|\band\b)\s*", re.IGNORECASE)
+_STRUCT_NAMES = {v.replace("_", ""): v for v in VERBS} | {"placeon": "place_on", "putin": "place_inside",
+                                                           "placein": "place_inside", "putinside": "place_inside",
+                                                           "puton": "place_on", "taskend": "end"}
+
+
+class ParseStatus(str, enum.Enum):
+    OK = "ok"
+    UNPARSEABLE = "unparseable"
+    UNKNOWN_ACTION = "unknown_action"
+    HALLUCINATION = "hallucination"
+    ARITY = "arity"
+    MULTI_ACTION = "multi_action"
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """A parsed command: a verb and its object ids (``held`` names the object a
+    ``place X on Y`` form says is held; None when implied)."""
+
+    verb: str
+    args: tuple[str, ...] = ()
+    held: str | None = None
+
+    def __str__(self) -> str:
+        if self.verb == "end":
+            return "END"
+        return f"{VERB_TEXT[self.verb]} {' '.join(self.args)}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"action": self.verb, "args": list(self.args)}
+
+
+@dataclass(frozen=True, slots=True)
+class PDDLCall:
+    """A ground PDDL action written in a plan, ``(open d2 d1)``."""
+
+    name: str
+    args: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return f"({' '.join((self.name, *self.args))})"
+
+
+@dataclass(frozen=True, slots=True)
+class Parsed:
+    """The outcome of reading one proposed action."""
+
+    status: ParseStatus
+    text: str
+    command: Command | PDDLCall | None = None
+    message: str = ""
+    suggestion: str | None = None
+    count: int = 1  # executable commands found (for the step-wise reward)
+
+    @property
+    def ok(self) -> bool:
+        return self.status is ParseStatus.OK
+
+
+def _clean(text: str) -> str:
+    t = text.strip()
+    t = re.sub(r"^(?:[-*+•]|\d+[.)])\s+", "", t)          # list bullet
+    t = re.sub(r"^(?:llm|robot|assistant)\s*:\s*", "", t, flags=re.IGNORECASE)
+    t = t.replace("**", "").replace("`", "").strip()
+    t = t.strip("\"'“”‘’ ")
+    t = re.sub(r"[.!]+$", "", t).strip()
+    t = re.sub(r"\[(\S+?)\]", r"\1", t)                     # place on [red_box]
+    t = re.sub(r"\s+the\s+", " ", f" {t} ", flags=re.IGNORECASE)  # pick up the red_cube_1
+    return " ".join(t.split())
+
+
+def extract(reply: str) -> str:
+    """The part of a whole reply that holds the action (see the module doc)."""
+    matches = list(_MARKER.finditer(reply))
+    if matches:
+        return reply[matches[-1].end():].strip()
+    lines = [ln for ln in reply.splitlines() if ln.strip()]
+    return lines[-1].strip() if lines else ""
+
+
+def _match(text: str) -> Command | None:
+    for verb, pat in _PATTERNS:
+        m = pat.match(text)
+        if m:
+            if verb == "end":
+                return Command("end")
+            obj = m.group("obj")
+            held = m.groupdict().get("held")
+            if held is not None and held.lower() in ("the", "it", "object"):
+                held = None
+            return Command(verb, (obj.strip(",;"),), held)
+    return None
+
+
+def parse_command(text: str, ids: Collection[str] | None = None) -> Parsed:
+    """Read one command (no reply extraction).  With ``ids``, object ids are checked."""
+    raw = text
+    text = _clean(text)
+    if not text:
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message="no action given", count=0)
+    if text.startswith("("):
+        return _parse_pddl(raw, text, ids)
+    cmd = _match(text)
+    if cmd is None:
+        words = text.split()
+        if _VERB_WORDS.match(text) and len(words) == 1:
+            verb = _match(words[0] + " x")
+            if verb is not None:
+                need = ARITY[verb.verb]
+                return Parsed(ParseStatus.ARITY, raw, message=f"'{words[0]}' needs {need} object", count=0)
+        if _VERB_WORDS.match(text) and not any(p.match(text) for _, p in _PATTERNS):
+            first = words[0].lower()
+            known = ("pick", "place", "put", "open", "close", "turn", "switch", "grasp", "grab", "end", "task", "done")
+            if first not in known:
+                return Parsed(ParseStatus.UNKNOWN_ACTION, raw, message=f"unknown action '{first}'; known: "
+                              + ", ".join(VERB_TEXT[v] for v in VERBS), count=0)
+            extra = text.split()
+            return Parsed(ParseStatus.ARITY, raw, message=f"'{text}' does not fit '{first} …': it takes one object "
+                          f"id ({len(extra) - 1} words given)" if first not in ("end", "task", "done")
+                          else "END takes no object", count=0)
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read an action in {text!r}", count=0)
+    return _check_ids(raw, cmd, ids)
+
+
+def _check_ids(raw: str, cmd: Command | PDDLCall, ids: Collection[str] | None) -> Parsed:
+    if ids is not None:
+        names = list(cmd.args) + ([cmd.held] if isinstance(cmd, Command) and cmd.held else [])
+        for a in names:
+            if a not in ids:
+                hint = closest(a, ids)
+                msg = f"'{a}' is not an object of the scene graph"
+                return Parsed(ParseStatus.HALLUCINATION, raw, cmd, msg + (f" (did you mean '{hint}'?)" if hint else ""),
+                              hint)
+    return Parsed(ParseStatus.OK, raw, cmd)
+
+
+def _parse_pddl(raw: str, text: str, ids: Collection[str] | None) -> Parsed:
+    m = re.fullmatch(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)", text)
+    if not m:
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read a ground PDDL action in {text!r}", count=0)
+    return _check_ids(raw, PDDLCall(m.group(1).lower(), tuple(m.group(2).split())), ids)
+
+
+def parse_structured(obj: Mapping[str, Any], ids: Collection[str] | None = None) -> Parsed:
+    """Read ``{"action": "pick", "args": ["X"]}``."""
+    raw = str(dict(obj))
+    unknown = set(obj) - {"action", "args"}
+    if unknown or not isinstance(obj.get("action"), str):
+        msg = (f"unknown field(s) {sorted(unknown)}" if unknown else "missing or non-string 'action'")
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"structured action: {msg}", count=0)
+    name = re.sub(r"[\s_\-]+", "", obj["action"].lower())
+    verb = _STRUCT_NAMES.get(name)
+    args = obj.get("args", [])
+    if not isinstance(args, list) or not all(isinstance(a, str) for a in args):
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message="structured action: 'args' must be a list of ids", count=0)
+    if verb is None:
+        hint = closest(obj["action"], VERBS)
+        return Parsed(ParseStatus.UNKNOWN_ACTION, raw, message=f"unknown action '{obj['action']}'"
+                      + (f" (did you mean '{hint}'?)" if hint else ""), suggestion=hint, count=0)
+    if len(args) != ARITY[verb]:
+        return Parsed(ParseStatus.ARITY, raw, message=f"'{verb}' takes {ARITY[verb]} argument(s), got {len(args)}",
+                      count=0)
+    return _check_ids(raw, Command(verb, tuple(args)), ids)
+
+
+def parse_reply(reply: str | Mapping[str, Any], ids: Collection[str] | None = None) -> Parsed:
+    """Read the action of a whole reply (see the module doc for where it is taken from).
+
+    Returns a :class:`Parsed` whose ``count`` is the number of commands found;
+    more than one gives :attr:`ParseStatus.MULTI_ACTION`.
+    """
+    if isinstance(reply, Mapping):
+        return parse_structured(reply, ids)
+    part = extract(reply)
+    pieces = [p for p in _SPLIT.split(part) if p and p.strip()]
+    if len(pieces) > 1:
+        parsed = [parse_command(p, ids) for p in pieces]
+        found = [p for p in parsed if p.command is not None]
+        if len(found) > 1:
+            return Parsed(ParseStatus.MULTI_ACTION, reply, found[0].command,
+                          f"{len(found)} actions in one reply ({'; '.join(str(p.command) for p in found)}); "
+                          "give exactly one", count=len(found))
+        if len(found) == 1 and all(p.status is ParseStatus.UNPARSEABLE for p in parsed if p is not found[0]):
+            return found[0]
+    return parse_command(part, ids)
+
+
+def render(cmd: Command) -> str:
+    """The canonical text of a command (what the planner prints and the verifier reads)."""
+    return str(cmd)

@@ -1,0 +1,301 @@
+"""Scene graph -> PDDL problem, and PDDL state -> scene graph.
+
+Names across the stages:
+
+==========================  ==============================================
+scene graph                 PDDL (domains/gsr.pddl)
+==========================  ==============================================
+node ``id`` / ``category``  object of the category's type (``red_box - box``)
+``A ontop B`` (B under A)   ``(ontop a b)``
+``A inside B`` (B contains) ``(inside a b)``
+``A beside B``              not compiled: observational, dropped when A or B moves
+state open / closed         ``(opened x)`` / ``(closed x)`` (openable objects)
+state on / off              ``(turned-on x)`` / ``(turned-off x)`` (appliances)
+state full/empty/folded/…   ``(full x)`` … (no meta-skill changes them)
+robot holding X / empty     ``(holding x)`` / ``(handempty)``
+colour attribute            ``(has-color x red)``, colours are objects of type color
+parts (drawers, top first)  ``(part-of d cab)``, ``(guard upper lower)``
+(derived, never in the SG)  ``(clear x)``, ``(uncontained x)``
+==========================  ==============================================
+
+Node ids become PDDL names by lowercasing.  An id that would clash with a
+type, predicate, action or keyword of the domain (``table``, ``open``…) gets
+the suffix ``_obj``; :attr:`Problem.names` maps every PDDL name back, so the
+mapping is reversible.  Ids that differ only in case are refused.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+
+from gsr_sym.errors import CompileError, GoalError
+from gsr_sym.pddl.domain import Atom, Domain
+from gsr_sym.pddl.formula import Formula, Ground, ground, is_conjunctive, parse_formula, to_pddl
+from gsr_sym.pddl.sexpr import SExpr
+from gsr_sym.resources import DomainBundle, resolve_domain
+from gsr_sym.scene_graph import Edge, SceneGraph, scene_graph
+from gsr_sym.taxonomy import Category
+
+_KEYWORDS = frozenset({"and", "or", "not", "imply", "forall", "exists", "when", "either", "define", "domain",
+                       "problem", "object", "robot"})
+#: SG state word -> PDDL predicate, for the states the domain tracks as fluents.
+STATE_PREDICATES = {"open": "opened", "closed": "closed", "on": "turned-on", "off": "turned-off",
+                    "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded"}
+PREDICATE_STATES = {v: k for k, v in STATE_PREDICATES.items()}
+SG_RELATIONS = ("ontop", "inside")
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A compiled task: typed objects, the initial state, and the goal.
+
+    ``init`` is the whole initial state (static facts included); ``static``
+    is the part no action changes.  ``names`` maps PDDL names back to node ids.
+    """
+
+    name: str
+    bundle: DomainBundle
+    graph: SceneGraph
+    objects: dict[str, str]
+    init: frozenset[Atom]
+    static: frozenset[Atom]
+    names: dict[str, str]
+    ids: dict[str, str]
+    goal_formula: Formula | None = None
+    goal: Ground | None = None
+    instruction: str | None = None
+    _home: dict[str, Atom | None] = field(default_factory=dict, repr=False)
+
+    @property
+    def domain(self) -> Domain:
+        return self.bundle.domain
+
+    def category(self, pddl_name: str) -> Category:
+        return self.bundle.taxonomy.categories[self.objects[pddl_name]]
+
+    def with_goal(self, goal: str | SExpr | None, instruction: str | None = None) -> "Problem":
+        """The same problem with another goal (parsed and grounded here)."""
+        from dataclasses import replace
+
+        if goal is None:
+            return replace(self, goal_formula=None, goal=None, instruction=instruction)
+        formula = parse_formula(_rename(goal, self.ids) if isinstance(goal, SExpr) else _rename_text(goal, self.ids),
+                                self.domain, self.objects)
+        return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static),
+                       instruction=instruction if instruction is not None else self.instruction)
+
+    # -- output --------------------------------------------------------------
+    def to_pddl(self) -> str:
+        """The problem file; deterministic (objects grouped by type, atoms sorted)."""
+        by_type: dict[str, list[str]] = {}
+        for name, t in self.objects.items():
+            by_type.setdefault(t, []).append(name)
+        objs = "\n".join(f"    {' '.join(sorted(v))} - {t}" for t, v in sorted(by_type.items()))
+        init = "\n".join(f"    ({' '.join(a)})" for a in sorted(self.init))
+        goal = to_pddl(self.goal) if self.goal is not None else "(and)"
+        note = ""
+        if self.goal is not None and not is_conjunctive(self.goal):
+            note = ";; the goal is not a conjunction of atoms: STRIPS-only planners cannot read it\n"
+        instr = f";; {self.instruction}\n" if self.instruction else ""
+        return (f"{instr}{note}(define (problem {self.name})\n  (:domain {self.domain.name})\n"
+                f"  (:objects\n{objs})\n  (:init\n{init})\n  (:goal {goal}))\n")
+
+    # -- back to the scene graph ------------------------------------------------
+    def to_graph(self, state: Iterable[Atom]) -> SceneGraph:
+        """The scene graph of a PDDL state: the compiled graph's nodes with edges,
+        states and gripper read from ``state``.
+
+        ``beside`` edges of the original graph survive while neither end has
+        moved from where it started.
+        """
+        state = frozenset(state)
+        names = self.names
+        located: dict[str, Atom] = {}
+        holding = None
+        for a in state:
+            if a[0] in SG_RELATIONS:
+                located[a[1]] = a
+            elif a[0] == "holding":
+                holding = names[a[1]]
+        edges: list[Edge] = []
+        keep: set[Atom] = set()
+        for e in self.graph.edges:
+            if e.relation == "beside":
+                s, t = self.ids[e.source], self.ids[e.target]
+                if located.get(s) == self._home.get(s) and located.get(t) == self._home.get(t):
+                    edges.append(e)
+            else:
+                atom = (e.relation, self.ids[e.source], self.ids[e.target])
+                if atom in state:
+                    edges.append(e)
+                    keep.add(atom)
+        edges += sorted(Edge(names[a[1]], a[0], names[a[2]]) for a in located.values() if a not in keep)
+        nodes = []
+        fluent_states: dict[str, set[str]] = {}
+        for a in state:
+            word = PREDICATE_STATES.get(a[0])
+            if word is not None:
+                fluent_states.setdefault(a[1], set()).add(word)
+        from dataclasses import replace
+
+        for n in self.graph.nodes:
+            states = frozenset(fluent_states.get(self.ids[n.id], ()))
+            nodes.append(n if states == n.states else replace(n, states=states))
+        return scene_graph(nodes, edges, holding, meta=self.graph.meta)
+
+
+def _rename(e: SExpr | str, ids: Mapping[str, str]) -> SExpr | str:
+    """Map node ids to PDDL names in the argument positions of atoms."""
+    if not isinstance(e, SExpr) or not e.items:
+        return e
+    head = e.items[0]
+    if head in ("and", "or", "not", "imply"):
+        return SExpr((head, *(_rename(x, ids) for x in e.items[1:])), e.line)
+    if head in ("forall", "exists") and len(e.items) == 3:
+        return SExpr((head, e.items[1], _rename(e.items[2], ids)), e.line)
+    low = {k.lower(): v for k, v in ids.items()}
+    return SExpr((head, *(low.get(x, x) if isinstance(x, str) else x for x in e.items[1:])), e.line)
+
+
+def _rename_text(text: str, ids: Mapping[str, str]) -> SExpr | str:
+    from gsr_sym.pddl.sexpr import parse_sexprs
+    from gsr_sym.errors import PDDLError
+
+    try:
+        parsed = parse_sexprs(text, source="goal")
+    except PDDLError as exc:
+        raise GoalError(exc.message, where=exc.where) from None
+    if len(parsed) != 1 or not isinstance(parsed[0], SExpr):
+        raise GoalError("a goal is one formula in parentheses, e.g. (and (inside a b) …)", where="goal")
+    return _rename(parsed[0], ids)
+
+
+def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]) -> dict[str, str]:
+    reserved = set(domain.types) | set(domain.predicates) | set(domain.schemas) | set(domain.constants)
+    reserved |= _KEYWORDS | set(colors)
+    ids: dict[str, str] = {}
+    taken: dict[str, str] = {}
+    for n in graph.nodes:
+        name = n.id.lower()
+        if name in reserved:
+            name += "_obj"
+        if name in taken:
+            raise CompileError(f"ids '{taken[name]}' and '{n.id}' are the same PDDL name '{name}' "
+                               "(PDDL ignores case); rename one", where=f"node '{n.id}'")
+        taken[name] = n.id
+        ids[n.id] = name
+    return ids
+
+
+def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal: str | SExpr | None = None,
+                  instruction: str | None = None, name: str = "task") -> Problem:
+    """Compile a scene graph (and optionally a goal) into a :class:`Problem`.
+
+    Raises:
+        TaxonomyError: a node's category is unknown (named, with a suggestion).
+        CompileError: a node's states or relations do not fit what its category
+            affords (named), or two ids map to one PDDL name.
+        GoalError: the goal does not parse or names unknown objects.
+    """
+    if isinstance(bundle, str):
+        bundle = resolve_domain(bundle)
+    domain, tax = bundle.domain, bundle.taxonomy
+    cats: dict[str, Category] = {}
+    for n in graph.nodes:
+        cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
+    colors = sorted({c.lower() for n in graph.nodes if (c := n.color)})
+    for c in colors:
+        if not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha():
+            raise CompileError(f"colour '{c}' is not a valid name", where="attributes.color")
+    ids = _pddl_names(graph, domain, colors)
+    names = {v: k for k, v in ids.items()}
+    objects = {ids[n.id]: cats[n.id].type for n in graph.nodes}
+    objects.update({c: "color" for c in colors})
+
+    static: set[Atom] = set()
+    fluent: set[Atom] = set()
+    contained: dict[str, str] = {}
+    on_top: set[str] = set()
+    for e in graph.edges:
+        if e.relation not in SG_RELATIONS:
+            continue
+        s, t = ids[e.source], ids[e.target]
+        if e.relation == "inside":
+            if not cats[e.target].container:
+                raise CompileError(f"'{e.source} inside {e.target}': {e.target} is a {cats[e.target].name},"
+                                   " which cannot hold things inside", where=f"edge '{e}'")
+            contained[s] = t
+        else:
+            on_top.add(t)
+        fluent.add((e.relation, s, t))
+    for e in graph.edges:
+        if e.relation == "ontop" and ids[e.target] in contained:
+            raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
+                               "the gsr domain does not stack things inside containers", where=f"edge '{e}'")
+    held = ids[graph.holding] if graph.holding else None
+    if held is not None:
+        if not cats[graph.holding].movable:  # type: ignore[index]
+            raise CompileError(f"the robot holds {graph.holding}, a {cats[graph.holding].name} that cannot be "  # type: ignore[index]
+                               "moved", where="robot")
+        fluent.add(("holding", held))
+    else:
+        fluent.add(("handempty",))
+    for n in graph.nodes:
+        x, cat = ids[n.id], cats[n.id]
+        where = f"node '{n.id}'"
+        if x not in contained:
+            fluent.add(("uncontained", x))
+        if x != held and (x not in on_top or cat.kind == "furniture"):
+            fluent.add(("clear", x))
+        for flag in ("support", "container", "openable"):
+            if getattr(cat, flag):
+                static.add((flag, x))
+        if cat.packable and cat.movable:
+            static.add(("packable", x))
+        for word in ("open", "closed"):
+            if word in n.states and not cat.openable:
+                kind = "has no lid or door" if not cat.lidless else "has no lid (it is always open)"
+                raise CompileError(f"state '{word}': a {cat.name} {kind}", where=where)
+        for word in ("on", "off"):
+            if word in n.states and not cat.switchable:
+                raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
+        if cat.openable:
+            fluent.add(("opened", x) if "open" in n.states else ("closed", x))
+        elif cat.lidless:
+            fluent.add(("opened", x))
+        if cat.switchable:
+            fluent.add(("turned-on", x) if "on" in n.states else ("turned-off", x))
+        for word in ("full", "empty", "folded", "unfolded"):
+            if word in n.states:
+                fluent.add((STATE_PREDICATES[word], x))
+        if n.color:
+            static.add(("has-color", x, n.color.lower()))
+        drawers = []
+        for p in n.parts:
+            pc = cats[p]
+            if domain.is_subtype(pc.type, "part"):
+                static.add(("part-of", ids[p], x))
+            if pc.openable and pc.kind == "drawer":
+                drawers.append(ids[p])
+        for upper, lower in zip(drawers, drawers[1:]):
+            static.add(("guard", upper, lower))
+        if drawers:
+            static.add(("guard", drawers[0], drawers[0]))
+    for n in graph.nodes:
+        x = ids[n.id]
+        if cats[n.id].openable and not any(a[0] == "guard" and a[2] == x for a in static):
+            static.add(("guard", x, x))
+    try:
+        pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()
+    except IndexError:
+        pddl_name = "task"
+    home = {ids[e.source]: (e.relation, ids[e.source], ids[e.target]) for e in graph.edges
+            if e.relation in SG_RELATIONS}
+    problem = Problem(pddl_name, bundle, graph, objects, frozenset(static | fluent), frozenset(static), names, ids,
+                      instruction=instruction, _home={x: home.get(x) for x in objects})
+    return problem.with_goal(goal, instruction) if goal is not None else problem
+
+
+__all__ = ["Problem", "compile_graph", "STATE_PREDICATES", "PREDICATE_STATES"]

@@ -1,0 +1,264 @@
+"""Goal formulas: and / or / not / imply / forall / exists over the domain's predicates.
+
+A goal is parsed once against a domain and a set of typed objects, then
+*grounded*: quantifiers expand over the objects of their type and static
+atoms (facts no action changes, such as ``has-color``) are replaced by their
+truth value from the initial state.  What remains is a :class:`Ground`
+formula over fluent atoms, which evaluates on a state in a few set lookups.
+
+Task progress (see docs/verifier.md) is defined on the ground formula in
+negation normal form: a literal counts 1 of 1 when true, 0 of 1 otherwise;
+``and`` adds its children's counts; ``or`` (so also ``exists`` and ``imply``)
+takes the child with the highest satisfied fraction, ties going to the child
+with more literals, then to the first.  Progress is satisfied/total, and 1.0
+for a goal that grounds to ``true``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from itertools import product
+
+from gsr_sym._suggest import did_you_mean
+from gsr_sym.errors import GoalError, PDDLError
+from gsr_sym.pddl.domain import Atom, Domain, parse_typed_list
+from gsr_sym.pddl.sexpr import SExpr, parse_sexprs
+
+# -- ground formulas (what the verifier evaluates) ---------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Lit:
+    atom: Atom
+    positive: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class All:
+    children: tuple["Ground", ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Any_:
+    children: tuple["Ground", ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Const:
+    value: bool
+
+
+Ground = Lit | All | Any_ | Const
+TRUE, FALSE = Const(True), Const(False)
+
+
+def holds(g: Ground, state: frozenset[Atom] | set[Atom]) -> bool:
+    """Truth of a ground formula in ``state``."""
+    if isinstance(g, Lit):
+        return (g.atom in state) is g.positive
+    if isinstance(g, All):
+        return all(holds(c, state) for c in g.children)
+    if isinstance(g, Any_):
+        return any(holds(c, state) for c in g.children)
+    return g.value
+
+
+def counts(g: Ground, state: frozenset[Atom] | set[Atom]) -> tuple[int, int]:
+    """(satisfied literals, total literals) under the best choice at each ``or``."""
+    if isinstance(g, Lit):
+        return (1 if (g.atom in state) is g.positive else 0), 1
+    if isinstance(g, All):
+        s = t = 0
+        for c in g.children:
+            cs, ct = counts(c, state)
+            s += cs
+            t += ct
+        return s, t
+    if isinstance(g, Any_):
+        best: tuple[int, int] | None = None
+        for c in g.children:
+            cs, ct = counts(c, state)
+            if best is None or cs * best[1] > best[0] * ct or (cs * best[1] == best[0] * ct and ct > best[1]):
+                best = (cs, ct)
+        return best if best is not None else (0, 1)
+    return (1, 1) if g.value else (0, 1)
+
+
+def progress(g: Ground, state: frozenset[Atom] | set[Atom]) -> float:
+    """Task progress in [0, 1]: satisfied ground goal literals / all ground goal literals."""
+    s, t = counts(g, state)
+    return s / t if t else 1.0
+
+
+def literals(g: Ground) -> list[Lit]:
+    """Every literal of a ground formula (for conjunctive goals: the goal atoms)."""
+    if isinstance(g, Lit):
+        return [g]
+    if isinstance(g, (All, Any_)):
+        return [x for c in g.children for x in literals(c)]
+    return []
+
+
+def is_conjunctive(g: Ground) -> bool:
+    """True when ``g`` is a conjunction of positive atoms (a STRIPS goal)."""
+    if isinstance(g, Lit):
+        return g.positive
+    if isinstance(g, All):
+        return all(isinstance(c, Lit) and c.positive for c in g.children)
+    return isinstance(g, Const) and g.value
+
+
+def to_pddl(g: Ground) -> str:
+    if isinstance(g, Lit):
+        a = f"({' '.join(g.atom)})"
+        return a if g.positive else f"(not {a})"
+    if isinstance(g, All):
+        return "(and " + " ".join(to_pddl(c) for c in g.children) + ")" if g.children else "(and)"
+    if isinstance(g, Any_):
+        return "(or " + " ".join(to_pddl(c) for c in g.children) + ")"
+    return "(and)" if g.value else "(or)"
+
+
+def _and(children: list[Ground]) -> Ground:
+    flat: list[Ground] = []
+    for c in children:
+        if c == FALSE:
+            return FALSE
+        if c == TRUE:
+            continue
+        flat.extend(c.children if isinstance(c, All) else (c,))
+    flat = list(dict.fromkeys(flat))
+    return TRUE if not flat else flat[0] if len(flat) == 1 else All(tuple(flat))
+
+
+def _or(children: list[Ground]) -> Ground:
+    flat: list[Ground] = []
+    for c in children:
+        if c == TRUE:
+            return TRUE
+        if c == FALSE:
+            continue
+        flat.extend(c.children if isinstance(c, Any_) else (c,))
+    flat = list(dict.fromkeys(flat))
+    return FALSE if not flat else flat[0] if len(flat) == 1 else Any_(tuple(flat))
+
+
+# -- lifted formulas (what a goal file says) ----------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Formula:
+    """A parsed, checked goal formula; ``expr`` is its s-expression."""
+
+    expr: SExpr
+    text: str
+
+    def __str__(self) -> str:
+        return self.text
+
+
+_CONNECTIVES = {"and", "or", "not", "imply", "forall", "exists"}
+
+
+def parse_formula(text: str | SExpr, domain: Domain, objects: Mapping[str, str], *,
+                  source: str = "goal") -> Formula:
+    """Parse and check a goal against ``domain`` and the problem's ``objects`` (name -> type).
+
+    Raises:
+        GoalError: for a malformed formula, an unknown predicate, object or
+            type, a wrong arity or an unbound variable; the message names it.
+    """
+    if isinstance(text, SExpr):
+        expr, raw = text, _sexpr_text(text)
+    else:
+        try:
+            parsed = parse_sexprs(text, source=source)
+        except PDDLError as exc:
+            raise GoalError(exc.message, where=exc.where) from None
+        if len(parsed) != 1 or not isinstance(parsed[0], SExpr):
+            raise GoalError("a goal is one formula in parentheses, e.g. (and (inside a b) …)", where=source)
+        expr, raw = parsed[0], " ".join(text.split())
+    _check(expr, domain, objects, {}, source)
+    return Formula(expr, raw)
+
+
+def _sexpr_text(e: SExpr | str) -> str:
+    return e if isinstance(e, str) else "(" + " ".join(_sexpr_text(x) for x in e.items) + ")"
+
+
+def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: dict[str, str], source: str) -> None:
+    if not isinstance(e, SExpr) or not e.items or not isinstance(e.items[0], str):
+        raise GoalError(f"expected a formula in parentheses, got {_sexpr_text(e)!r}", where=f"{source}")
+    head, args = e.items[0], e.items[1:]
+    if head in ("and", "or"):
+        for a in args:
+            _check(a, domain, objects, bound, source)
+    elif head == "not":
+        if len(args) != 1:
+            raise GoalError("(not …) takes exactly one formula", where=source)
+        _check(args[0], domain, objects, bound, source)
+    elif head == "imply":
+        if len(args) != 2:
+            raise GoalError("(imply A B) takes exactly two formulas", where=source)
+        for a in args:
+            _check(a, domain, objects, bound, source)
+    elif head in ("forall", "exists"):
+        if len(args) != 2 or not isinstance(args[0], SExpr):
+            raise GoalError(f"({head} (?x - type) FORMULA) expected", where=source)
+        variables = parse_typed_list(args[0].items, source, args[0])
+        for v, t in variables:
+            if not v.startswith("?"):
+                raise GoalError(f"quantified variable '{v}' must start with '?'", where=source)
+            if t not in domain.types:
+                raise GoalError(f"unknown type '{t}'{did_you_mean(t, domain.types)}", where=source)
+        _check(args[1], domain, objects, {**bound, **dict(variables)}, source)
+    else:
+        pred = domain.predicates.get(head)
+        if pred is None:
+            raise GoalError(f"unknown predicate '{head}'{did_you_mean(head, domain.predicates)}", where=source)
+        if len(args) != pred.arity:
+            raise GoalError(f"predicate '{head}' takes {pred.arity} argument(s), got {len(args)}", where=source)
+        for a, (_, ptype) in zip(args, pred.params):
+            if not isinstance(a, str):
+                raise GoalError(f"arguments of '{head}' must be names", where=source)
+            if a.startswith("?"):
+                if a not in bound:
+                    raise GoalError(f"variable {a} is not bound by forall/exists", where=source)
+            elif a not in objects:
+                raise GoalError(f"unknown object '{a}' in ({head} …){did_you_mean(a, objects)}", where=source)
+            elif not domain.is_subtype(objects[a], ptype):
+                raise GoalError(f"'{a}' is a {objects[a]}, but ({head} …) needs a {ptype} there", where=source)
+
+
+def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static: frozenset[Atom]) -> Ground:
+    """Expand quantifiers over ``objects`` and fold static atoms using ``static`` (the static facts)."""
+    by_type: dict[str, list[str]] = {}
+    for name in sorted(objects):
+        for t in domain.ancestors(objects[name]):
+            by_type.setdefault(t, []).append(name)
+    statics = domain.static_predicates
+
+    def go(e: SExpr, env: dict[str, str], positive: bool) -> Ground:
+        head, args = e.items[0], e.items[1:]
+        if head == "not":
+            return go(args[0], env, not positive)  # type: ignore[arg-type]
+        if head == "imply":
+            a, b = args
+            parts = [go(a, env, not positive), go(b, env, positive)]  # type: ignore[arg-type]
+            return _or(parts) if positive else _and(parts)
+        if head in ("and", "or"):
+            parts = [go(a, env, positive) for a in args]  # type: ignore[arg-type]
+            return _and(parts) if (head == "and") == positive else _or(parts)
+        if head in ("forall", "exists"):
+            variables = parse_typed_list(args[0].items, "goal", args[0])  # type: ignore[union-attr]
+            pools = [by_type.get(t, []) for _, t in variables]
+            parts = [go(args[1], {**env, **{v: o for (v, _), o in zip(variables, combo)}}, positive)  # type: ignore[arg-type]
+                     for combo in product(*pools)]
+            return _and(parts) if (head == "forall") == positive else _or(parts)
+        atom = (head, *(env.get(a, a) for a in args))  # type: ignore[misc]
+        if head in statics:
+            return Const((atom in static) is positive)
+        return Lit(atom, positive)  # type: ignore[arg-type]
+
+    return go(formula.expr, {}, True)

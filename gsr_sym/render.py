@@ -1,0 +1,44 @@
+"""A deterministic, compact text form of a scene graph, for prompts.
+
+::
+
+    objects: red_box (box, red, closed); red_cube_1 (cube, red); table (table)
+    relations: red_box ontop table; red_cube_1 ontop table
+    robot: hand empty
+
+Node and edge order is the graph's own unless ``seed`` is given, in which case
+both are shuffled with ``random.Random(seed)`` (the paper's graph-order
+augmentation); the same seed always gives the same text.
+"""
+
+from __future__ import annotations
+
+import random
+
+from gsr_sym.scene_graph import Node, SceneGraph
+
+
+def _node_text(n: Node) -> str:
+    bits = [n.category]
+    for k in sorted(n.attributes):
+        v = n.attributes[k]
+        if isinstance(v, (str, int, float)) and not isinstance(v, bool):
+            bits.append(str(v) if k == "color" else f"{k}={v}")
+    bits += sorted(n.states)
+    if n.parts:
+        bits.append("parts: " + ", ".join(n.parts))
+    return f"{n.id} ({', '.join(bits)})"
+
+
+def render(graph: SceneGraph, *, seed: int | None = None) -> str:
+    """The graph as three lines of text (objects, relations, robot)."""
+    nodes = list(graph.nodes)
+    edges = list(graph.edges)
+    if seed is not None:
+        rng = random.Random(seed)
+        rng.shuffle(nodes)
+        rng.shuffle(edges)
+    robot = f"holding {graph.holding}" if graph.holding else "hand empty"
+    return (f"objects: {'; '.join(_node_text(n) for n in nodes)}\n"
+            f"relations: {'; '.join(str(e) for e in edges) or 'none'}\n"
+            f"robot: {robot}")

@@ -1,0 +1,498 @@
+"""Scene graphs: objects with categories, attributes, states, parts and optional geometry;
+spatial relations between them; and the robot's gripper.
+
+The canonical form keeps one direction per relation, as the paper's cleaning
+does: ``A under B`` is stored as ``B ontop A``, ``A contains B`` as ``B inside A``
+and ``beside`` once per pair (sorted).  A graph built here is always canonical
+and structurally valid: every id resolves, states do not contradict each other,
+no object stands on or in two things, and ontop/inside has no cycle.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from gsr_sym._suggest import did_you_mean
+from gsr_sym.errors import SceneGraphError
+
+#: Relations a scene graph may use; the last two are stored as their inverses.
+RELATIONS = ("ontop", "inside", "beside", "under", "contains")
+INVERSE = {"under": "ontop", "contains": "inside"}
+#: Object states, in complementary pairs.
+STATE_PAIRS = (("open", "closed"), ("on", "off"), ("empty", "full"), ("folded", "unfolded"))
+STATES = frozenset(s for pair in STATE_PAIRS for s in pair)
+_OPPOSITE = {a: b for a, b in STATE_PAIRS} | {b: a for a, b in STATE_PAIRS}
+ID_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
+ROBOT = "robot"
+
+_NODE_KEYS = {"id", "category", "attributes", "states", "parts", "pose", "aabb", "keypoints"}
+_GRAPH_KEYS = {"nodes", "edges", "robot", "meta"}
+
+
+@dataclass(frozen=True, slots=True)
+class Pose:
+    """A 6-D pose: position (x, y, z) in metres and orientation as a quaternion (x, y, z, w)."""
+
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True, slots=True)
+class AABB:
+    """An axis-aligned bounding box (the input of the paper's Algorithm 1)."""
+
+    min: tuple[float, float, float]
+    max: tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class Node:
+    """One object.  ``parts`` lists child nodes (a cabinet's drawers, top to bottom)."""
+
+    id: str
+    category: str
+    attributes: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    states: frozenset[str] = frozenset()
+    parts: tuple[str, ...] = ()
+    pose: Pose | None = None
+    aabb: AABB | None = None
+    keypoints: Mapping[str, tuple[float, float, float]] = field(default_factory=lambda: MappingProxyType({}))
+
+    @property
+    def color(self) -> str | None:
+        c = self.attributes.get("color")
+        return c if isinstance(c, str) else None
+
+
+@dataclass(frozen=True, slots=True, order=True)
+class Edge:
+    """``source relation target``, e.g. ``red_cube_1 ontop table``."""
+
+    source: str
+    relation: str
+    target: str
+
+    def __str__(self) -> str:
+        return f"{self.source} {self.relation} {self.target}"
+
+
+@dataclass(frozen=True, eq=False)
+class SceneGraph:
+    """An immutable, canonical, validated scene graph.  Build with :func:`scene_graph`
+    or :func:`from_dict`; derive new graphs with :meth:`with_`."""
+
+    nodes: tuple[Node, ...]
+    edges: tuple[Edge, ...]
+    holding: str | None = None
+    meta: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    _index: dict[str, Node] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_index", {n.id: n for n in self.nodes})
+
+    # -- access -------------------------------------------------------------
+    def node(self, node_id: str) -> Node:
+        try:
+            return self._index[node_id]
+        except KeyError:
+            raise SceneGraphError(f"no node '{node_id}'{did_you_mean(node_id, self._index)}") from None
+
+    def __contains__(self, node_id: object) -> bool:
+        return node_id in self._index
+
+    @property
+    def ids(self) -> tuple[str, ...]:
+        return tuple(n.id for n in self.nodes)
+
+    def parent_of(self, node_id: str) -> str | None:
+        """The node whose ``parts`` list ``node_id`` (a drawer's cabinet)."""
+        for n in self.nodes:
+            if node_id in n.parts:
+                return n.id
+        return None
+
+    def support_of(self, node_id: str) -> Edge | None:
+        """The ontop or inside edge locating ``node_id``, if any."""
+        for e in self.edges:
+            if e.source == node_id and e.relation in ("ontop", "inside"):
+                return e
+        return None
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SceneGraph):
+            return NotImplemented
+        return (sorted(self.nodes, key=_node_key) == sorted(other.nodes, key=_node_key)
+                and set(self.edges) == set(other.edges) and self.holding == other.holding)
+
+    def __hash__(self) -> int:
+        return hash((frozenset(self.edges), frozenset(n.id for n in self.nodes), self.holding))
+
+    def with_(self, *, nodes: Iterable[Node] | None = None, edges: Iterable[Edge] | None = None,
+              holding: str | None | type[...] = ...) -> "SceneGraph":
+        """A new graph with some parts replaced (validated and canonicalised again)."""
+        return scene_graph(self.nodes if nodes is None else nodes, self.edges if edges is None else edges,
+                           self.holding if holding is ... else holding, meta=self.meta)  # type: ignore[arg-type]
+
+    # -- I/O ----------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"nodes": [_node_to_dict(n) for n in self.nodes],
+                               "edges": [{"source": e.source, "relation": e.relation, "target": e.target}
+                                         for e in self.edges],
+                               "robot": {"holding": self.holding}}
+        if self.meta:
+            out["meta"] = dict(self.meta)
+        return out
+
+    def to_json(self, *, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent, sort_keys=False)
+
+    def save(self, path: str | Path) -> None:
+        """Write the graph as JSON atomically (a half-written file never appears)."""
+        from gsr_sym._io import write_atomic
+
+        write_atomic(path, self.to_json() + "\n")
+
+
+def _node_key(n: Node) -> tuple:
+    return (n.id, n.category, sorted(n.states), n.parts, sorted(n.attributes.items(), key=str), n.pose, n.aabb,
+            sorted(n.keypoints.items()))
+
+
+def _node_to_dict(n: Node) -> dict[str, Any]:
+    d: dict[str, Any] = {"id": n.id, "category": n.category}
+    if n.attributes:
+        d["attributes"] = dict(n.attributes)
+    if n.states:
+        d["states"] = sorted(n.states)
+    if n.parts:
+        d["parts"] = list(n.parts)
+    if n.pose is not None:
+        d["pose"] = {"position": list(n.pose.position), "orientation": list(n.pose.orientation)}
+    if n.aabb is not None:
+        d["aabb"] = {"min": list(n.aabb.min), "max": list(n.aabb.max)}
+    if n.keypoints:
+        d["keypoints"] = {k: list(v) for k, v in n.keypoints.items()}
+    return d
+
+
+# -- construction and validation -----------------------------------------------
+
+def canonical_edge(source: str, relation: str, target: str) -> Edge:
+    """One direction per relation: under -> ontop, contains -> inside, beside sorted."""
+    if relation in INVERSE:
+        return Edge(target, INVERSE[relation], source)
+    if relation == "beside" and target < source:
+        return Edge(target, relation, source)
+    return Edge(source, relation, target)
+
+
+def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | None = None, *,
+                meta: Mapping[str, Any] | None = None) -> SceneGraph:
+    """Build a canonical graph and check it.
+
+    Raises:
+        SceneGraphError: listing every structural or consistency problem,
+            each naming the node or edge at fault.
+    """
+    nodes = tuple(nodes)
+    problems: list[str] = []
+    index: dict[str, Node] = {}
+    for n in nodes:
+        if n.id in index:
+            problems.append(f"node '{n.id}': id used twice")
+        index[n.id] = n
+    seen: dict[Edge, None] = {}
+    for e in edges:
+        if e.relation not in RELATIONS:
+            problems.append(f"edge '{e}': unknown relation '{e.relation}'{did_you_mean(e.relation, RELATIONS)}")
+            continue
+        for end in (e.source, e.target):
+            if end not in index:
+                problems.append(f"edge '{e}': no node '{end}'{did_you_mean(end, index)}")
+        if e.source == e.target:
+            problems.append(f"edge '{e}': relates a node to itself")
+        seen.setdefault(canonical_edge(e.source, e.relation, e.target), None)
+    problems += consistency_problems(index, tuple(seen), holding)
+    if problems:
+        raise SceneGraphError(_listing(problems))
+    return SceneGraph(nodes, tuple(seen), holding, MappingProxyType(dict(meta or {})))
+
+
+def _listing(problems: list[str], limit: int = 20) -> str:
+    head = problems[:limit]
+    more = f"\n  … and {len(problems) - limit} more" if len(problems) > limit else ""
+    if len(head) == 1:
+        return head[0]
+    return f"{len(problems)} problems in the scene graph:\n  " + "\n  ".join(head) + more
+
+
+def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], holding: str | None) -> list[str]:
+    """Physical-consistency problems of canonical ``edges`` (empty when consistent)."""
+    problems: list[str] = []
+    for n in index.values():
+        for s in sorted(n.states):
+            if s not in STATES:
+                problems.append(f"node '{n.id}': unknown state '{s}'{did_you_mean(s, STATES)}")
+            elif _OPPOSITE[s] in n.states and s < _OPPOSITE[s]:
+                problems.append(f"node '{n.id}': states '{s}' and '{_OPPOSITE[s]}' contradict each other")
+        for p in n.parts:
+            if p not in index:
+                problems.append(f"node '{n.id}': part '{p}' is not a node{did_you_mean(p, index)}")
+            elif p == n.id:
+                problems.append(f"node '{n.id}': is a part of itself")
+    owners: dict[str, list[str]] = {}
+    for n in index.values():
+        for p in n.parts:
+            owners.setdefault(p, []).append(n.id)
+    for p, own in owners.items():
+        if len(own) > 1:
+            problems.append(f"node '{p}': is a part of {len(own)} objects ({', '.join(own)})")
+    located: dict[str, list[Edge]] = {}
+    for e in edges:
+        if e.relation in ("ontop", "inside"):
+            located.setdefault(e.source, []).append(e)
+    for obj, es in located.items():
+        inside = [e.target for e in es if e.relation == "inside"]
+        ontop = [e.target for e in es if e.relation == "ontop"]
+        if len(inside) > 1:
+            problems.append(f"node '{obj}': inside {len(inside)} containers ({', '.join(inside)})")
+        if len(ontop) > 1:
+            problems.append(f"node '{obj}': on top of {len(ontop)} objects ({', '.join(ontop)})")
+        if inside and ontop:
+            problems.append(f"node '{obj}': both inside {inside[0]} and on top of {ontop[0]}")
+    if holding is not None:
+        if holding not in index:
+            problems.append(f"robot: holds '{holding}', which is not a node{did_you_mean(holding, index)}")
+        elif holding in located:
+            problems.append(f"robot: holds '{holding}', which is also {located[holding][0].relation} "
+                            f"{located[holding][0].target}")
+    # cycles in ontop/inside: follow each object's unique support upwards
+    parent = {obj: es[0].target for obj, es in located.items()}
+    reported: set[str] = set()
+    for start in parent:
+        path, cur = [], start
+        while cur in parent and cur not in path:
+            path.append(cur)
+            cur = parent[cur]
+        if cur in path:
+            cycle = path[path.index(cur):]
+            key = min(cycle)
+            if key not in reported:
+                reported.add(key)
+                problems.append("ontop/inside cycle: " + " -> ".join([*cycle, cur]))
+    return problems
+
+
+# -- JSON ------------------------------------------------------------------------
+
+def _vec(value: Any, n: int, where: str) -> tuple[float, ...]:
+    if (not isinstance(value, (list, tuple)) or len(value) != n
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value)):
+        raise SceneGraphError(f"expected a list of {n} finite numbers, got {_short(value)}", where=where)
+    return tuple(float(x) for x in value)
+
+
+def _short(value: Any) -> str:
+    text = json.dumps(value) if not isinstance(value, str) else repr(value)
+    return text if len(text) <= 60 else text[:57] + "…"
+
+
+def _check_keys(d: Mapping, allowed: set[str], where: str) -> None:
+    for k in d:
+        if k not in allowed:
+            raise SceneGraphError(f"unknown field '{k}'{did_you_mean(str(k), allowed)}", where=where)
+
+
+def node_from_dict(d: Any, where: str) -> Node:
+    if not isinstance(d, dict):
+        raise SceneGraphError(f"a node must be an object, got {_short(d)}", where=where)
+    _check_keys(d, _NODE_KEYS, where)
+    for key in ("id", "category"):
+        if key not in d:
+            raise SceneGraphError(f"missing field '{key}'", where=where)
+        if not isinstance(d[key], str) or not d[key]:
+            raise SceneGraphError(f"'{key}' must be a non-empty string, got {_short(d[key])}", where=where)
+    nid = d["id"]
+    where = f"{where} ('{nid}')"
+    if not ID_PATTERN.match(nid):
+        raise SceneGraphError(f"id '{nid}' is not a valid name: use letters, digits, '_' or '-', "
+                              "starting with a letter (no spaces or parentheses)", where=where)
+    attrs = d.get("attributes", {})
+    if not isinstance(attrs, dict):
+        raise SceneGraphError("'attributes' must be an object", where=where)
+    states = d.get("states", [])
+    if not isinstance(states, list) or not all(isinstance(s, str) for s in states):
+        raise SceneGraphError("'states' must be a list of strings", where=where)
+    parts = d.get("parts", [])
+    if not isinstance(parts, list) or not all(isinstance(p, str) for p in parts):
+        raise SceneGraphError("'parts' must be a list of node ids", where=where)
+    pose = None
+    if d.get("pose") is not None:
+        pd = d["pose"]
+        if not isinstance(pd, dict) or "position" not in pd:
+            raise SceneGraphError("'pose' must be {'position': [x, y, z], 'orientation': [x, y, z, w]}", where=where)
+        _check_keys(pd, {"position", "orientation"}, f"{where}.pose")
+        pose = Pose(_vec(pd["position"], 3, f"{where}.pose.position"),  # type: ignore[arg-type]
+                    _vec(pd.get("orientation", [0, 0, 0, 1]), 4, f"{where}.pose.orientation"))  # type: ignore[arg-type]
+    aabb = None
+    if d.get("aabb") is not None:
+        ad = d["aabb"]
+        if not isinstance(ad, dict) or set(ad) != {"min", "max"}:
+            raise SceneGraphError("'aabb' must be {'min': [x, y, z], 'max': [x, y, z]}", where=where)
+        lo, hi = _vec(ad["min"], 3, f"{where}.aabb.min"), _vec(ad["max"], 3, f"{where}.aabb.max")
+        if any(a > b for a, b in zip(lo, hi)):
+            raise SceneGraphError("'aabb' has min above max", where=where)
+        aabb = AABB(lo, hi)  # type: ignore[arg-type]
+    kps = d.get("keypoints", {})
+    if not isinstance(kps, dict):
+        raise SceneGraphError("'keypoints' must be an object of name -> [x, y, z]", where=where)
+    keypoints = {str(k): _vec(v, 3, f"{where}.keypoints.{k}") for k, v in kps.items()}
+    return Node(nid, d["category"], MappingProxyType(dict(attrs)), frozenset(states), tuple(parts), pose, aabb,
+                MappingProxyType(keypoints))  # type: ignore[arg-type]
+
+
+def _edge_from_json(e: Any, where: str) -> Edge:
+    if isinstance(e, (list, tuple)) and len(e) == 3 and all(isinstance(x, str) for x in e):
+        return Edge(e[0], e[1], e[2])
+    if isinstance(e, dict):
+        _check_keys(e, {"source", "relation", "target"}, where)
+        missing = [k for k in ("source", "relation", "target") if k not in e]
+        if missing:
+            raise SceneGraphError(f"missing field '{missing[0]}'", where=where)
+        if not all(isinstance(e[k], str) for k in ("source", "relation", "target")):
+            raise SceneGraphError("source, relation and target must be strings", where=where)
+        return Edge(e["source"], e["relation"], e["target"])
+    raise SceneGraphError(f"an edge is {{'source', 'relation', 'target'}} or a [source, relation, target] "
+                          f"triple, got {_short(e)}", where=where)
+
+
+def from_dict(data: Any, *, source: str = "scene graph") -> SceneGraph:
+    """Read a scene graph from its JSON form (see docs/scene-graph.md).
+
+    The robot's state is ``{"robot": {"holding": ID or null}}``; an edge
+    ``robot holding ID`` is read the same way.
+
+    Raises:
+        SceneGraphError: naming the field, node or edge at fault.
+    """
+    if not isinstance(data, dict):
+        raise SceneGraphError(f"expected a JSON object with 'nodes' and 'edges', got {_short(data)}", where=source)
+    _check_keys(data, _GRAPH_KEYS, source)
+    if "nodes" not in data:
+        raise SceneGraphError("missing field 'nodes'", where=source)
+    if not isinstance(data["nodes"], list):
+        raise SceneGraphError("'nodes' must be a list", where=source)
+    nodes = [node_from_dict(n, f"{source}: nodes[{i}]") for i, n in enumerate(data["nodes"])]
+    raw_edges = data.get("edges", [])
+    if not isinstance(raw_edges, list):
+        raise SceneGraphError("'edges' must be a list", where=source)
+    edges: list[Edge] = []
+    holding: list[str] = []
+    for i, e in enumerate(raw_edges):
+        edge = _edge_from_json(e, f"{source}: edges[{i}]")
+        if edge.source == ROBOT and edge.relation == "holding":
+            holding.append(edge.target)
+        else:
+            edges.append(edge)
+    robot = data.get("robot", {})
+    if robot is None:
+        robot = {}
+    if not isinstance(robot, dict):
+        raise SceneGraphError("'robot' must be an object like {'holding': null}", where=source)
+    _check_keys(robot, {"holding"}, f"{source}: robot")
+    held = robot.get("holding")
+    if isinstance(held, list):
+        holding += held
+    elif held is not None:
+        if not isinstance(held, str):
+            raise SceneGraphError("'holding' must be a node id or null", where=f"{source}: robot")
+        holding.append(held)
+    holding = list(dict.fromkeys(holding))
+    if len(holding) > 1:
+        raise SceneGraphError(f"robot: holds {len(holding)} things ({', '.join(holding)}); it has one gripper",
+                              where=source)
+    meta = data.get("meta", {})
+    if not isinstance(meta, dict):
+        raise SceneGraphError("'meta' must be an object", where=source)
+    try:
+        return scene_graph(nodes, edges, holding[0] if holding else None, meta=meta)
+    except SceneGraphError as exc:
+        raise SceneGraphError(exc.message, where=source) from None
+
+
+def load(path: str | Path) -> SceneGraph:
+    """Read a scene-graph JSON file.
+
+    Raises:
+        SceneGraphError: for an unreadable file, bad JSON (with line and column)
+            or any problem :func:`from_dict` finds.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneGraphError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", where=str(p)) from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneGraphError(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})",
+                              where=str(p)) from None
+    return from_dict(data, source=str(p))
+
+
+# -- cleaning (the paper's structural normalisation) ---------------------------------
+
+@dataclass(frozen=True, slots=True)
+class CleanReport:
+    """What :func:`clean` changed: every mismatch it found, in words."""
+
+    flipped: tuple[str, ...]          # under/contains edges stored as their inverse
+    duplicates: tuple[str, ...]       # an edge given twice (also as both directions)
+    dangling: tuple[str, ...]         # edges that named an undeclared node (dropped)
+    isolated: tuple[str, ...]         # nodes in no edge, no part list and not held
+
+    @property
+    def changed(self) -> bool:
+        return bool(self.flipped or self.duplicates or self.dangling)
+
+
+def clean(data: Mapping[str, Any], *, source: str = "scene graph") -> tuple[SceneGraph, CleanReport]:
+    """Normalise a raw graph as the paper's data cleaning does and report every mismatch.
+
+    Unlike :func:`from_dict`, edges naming undeclared nodes are dropped (and
+    reported) rather than refused, and redundant bidirectional labels are
+    merged.  Consistency problems are still errors.
+    """
+    if not isinstance(data, Mapping) or not isinstance(data.get("nodes"), list):
+        raise SceneGraphError("expected an object with a 'nodes' list", where=source)
+    ids = {n.get("id") for n in data["nodes"] if isinstance(n, dict)}
+    flipped, dups, dangling, kept = [], [], [], []
+    seen: set[Edge] = set()
+    for i, raw in enumerate(data.get("edges", []) or []):
+        e = _edge_from_json(raw, f"{source}: edges[{i}]")
+        if e.source == ROBOT:
+            kept.append(raw)
+            continue
+        if e.source not in ids or e.target not in ids:
+            dangling.append(str(e))
+            continue
+        c = canonical_edge(e.source, e.relation, e.target) if e.relation in RELATIONS else e
+        if c != e and e.relation != "beside":
+            flipped.append(f"{e} -> {c}")
+        if c in seen:
+            dups.append(str(e))
+            continue
+        seen.add(c)
+        kept.append([c.source, c.relation, c.target])
+    graph = from_dict({**data, "edges": kept}, source=source)
+    used = {x for e in graph.edges for x in (e.source, e.target)} | {p for n in graph.nodes for p in n.parts}
+    used |= {n.id for n in graph.nodes if n.parts} | ({graph.holding} if graph.holding else set())
+    isolated = tuple(n.id for n in graph.nodes if n.id not in used)
+    return graph, CleanReport(tuple(flipped), tuple(dups), tuple(dangling), isolated)

@@ -1,0 +1,542 @@
+"""The symbolic verifier: check each proposed action, say why it fails, predict ΔSG, score the goal.
+
+For every step: parse the command, ground it on the current state (the held
+object and the support an object is taken from are implied), check the
+preconditions (``pre ⊆ state``), apply the effects (``(state − delete) ∪ add``),
+and report ΔSG and task progress.  Unmet preconditions come as PDDL atoms and
+as sentences in scene-graph words.
+
+Error taxonomy of a failed step (after the Embodied Agent Interface):
+
+=================  =========================================================
+``parse``          no action could be read
+``unknown_action`` a verb the domain does not have
+``hallucination``  an object id that is not in the scene graph
+``arity``          the wrong number of objects
+``multi_action``   several actions in one reply
+``affordance``     the action does not apply to that kind of object (a type
+                   mismatch or an unmet static precondition)
+``additional_step`` every effect of the action already holds
+``wrong_order``    an unmet precondition held earlier in the trajectory
+``missing_step``   an unmet precondition that some action could make true
+``premature_end``  END while the goal does not hold
+``after_end``      a step after END (not checked)
+``not_checked``    a step after the first failure in ``stop`` mode
+=================  =========================================================
+
+A failed step leaves the state unchanged.  In ``continue`` mode (the default)
+later steps are still checked; in ``stop`` mode, as VAL does, checking stops
+at the first failure.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
+from gsr_sym.compile import PREDICATE_STATES, Problem
+from gsr_sym.delta import Delta, StateChange
+from gsr_sym.pddl.domain import Atom, Schema
+from gsr_sym.pddl.formula import counts, holds
+from gsr_sym.scene_graph import Edge, SceneGraph
+
+State = frozenset[Atom]
+
+
+class ErrorKind(str, enum.Enum):
+    PARSE = "parse"
+    UNKNOWN_ACTION = "unknown_action"
+    HALLUCINATION = "hallucination"
+    ARITY = "arity"
+    MULTI_ACTION = "multi_action"
+    AFFORDANCE = "affordance"
+    ADDITIONAL_STEP = "additional_step"
+    WRONG_ORDER = "wrong_order"
+    MISSING_STEP = "missing_step"
+    PREMATURE_END = "premature_end"
+    AFTER_END = "after_end"
+    NOT_CHECKED = "not_checked"
+
+
+_PARSE_KIND = {ParseStatus.UNPARSEABLE: ErrorKind.PARSE, ParseStatus.UNKNOWN_ACTION: ErrorKind.UNKNOWN_ACTION,
+               ParseStatus.HALLUCINATION: ErrorKind.HALLUCINATION, ParseStatus.ARITY: ErrorKind.ARITY,
+               ParseStatus.MULTI_ACTION: ErrorKind.MULTI_ACTION}
+
+
+@dataclass(frozen=True, slots=True)
+class Unmet:
+    """One unmet precondition: the PDDL atom, a sentence in scene-graph words, and its kind."""
+
+    atom: str
+    sentence: str
+    kind: ErrorKind
+
+
+@dataclass(frozen=True, slots=True)
+class StepReport:
+    """The verdict on one step.  ``progress``/``satisfied`` are measured after the step."""
+
+    index: int
+    text: str
+    command: str | None
+    action: str | None
+    valid: bool
+    checked: bool
+    error: ErrorKind | None
+    message: str
+    unmet: tuple[Unmet, ...]
+    delta: Delta
+    progress: float
+    satisfied: bool
+    suggestion: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"index": self.index, "text": self.text, "command": self.command, "action": self.action,
+                "valid": self.valid, "checked": self.checked, "error": self.error.value if self.error else None,
+                "message": self.message, "suggestion": self.suggestion,
+                "unmet": [{"atom": u.atom, "sentence": u.sentence, "kind": u.kind.value} for u in self.unmet],
+                "delta": self.delta.to_dict(), "progress": self.progress, "satisfied": self.satisfied}
+
+
+@dataclass(frozen=True, eq=False)
+class PlanReport:
+    """The verdict on a whole plan."""
+
+    problem: Problem
+    steps: tuple[StepReport, ...]
+    final_state: State
+    mode: str
+    initial_progress: float
+    ended: bool
+
+    @property
+    def valid(self) -> bool:
+        """Every step was checked and is valid."""
+        return all(s.valid for s in self.steps)
+
+    @property
+    def goal_satisfied(self) -> bool | None:
+        g = self.problem.goal
+        return None if g is None else holds(g, self.final_state)
+
+    @property
+    def progress(self) -> float:
+        return self.steps[-1].progress if self.steps else self.initial_progress
+
+    @property
+    def first_failure(self) -> int | None:
+        return next((s.index for s in self.steps if not s.valid), None)
+
+    @property
+    def success(self) -> bool:
+        """Every step valid and the goal holds (exit code 0 of ``gsr-sym verify``)."""
+        return self.valid and self.goal_satisfied is not False
+
+    @property
+    def final_graph(self) -> SceneGraph:
+        return self.problem.to_graph(self.final_state)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"valid": self.valid, "goal_satisfied": self.goal_satisfied, "success": self.success,
+                "progress": self.progress, "initial_progress": self.initial_progress,
+                "first_failure": self.first_failure, "ended": self.ended, "mode": self.mode,
+                "goal": self.problem.goal_formula.text if self.problem.goal_formula else None,
+                "instruction": self.problem.instruction,
+                "steps": [s.to_dict() for s in self.steps],
+                "final_scene_graph": self.final_graph.to_dict()}
+
+
+@dataclass(frozen=True, slots=True)
+class Grounded:
+    """A command bound to a PDDL action.  Arguments the state could not supply are
+    placeholders (``?o``); ``type_error`` is set when an argument's type does not fit."""
+
+    schema: Schema | None
+    args: tuple[str, ...]
+    pre: frozenset[Atom]
+    add: frozenset[Atom]
+    delete: frozenset[Atom]
+    type_error: str | None = None
+
+    @property
+    def text(self) -> str | None:
+        return None if self.schema is None else f"({' '.join((self.schema.name, *self.args))})"
+
+
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    report: StepReport
+    state: State
+
+
+_EMPTY = Delta()
+
+
+class Verifier:
+    """Checks actions on a compiled :class:`Problem`.  Build once, call many times.
+
+    >>> from gsr_sym.examples import load_example
+    >>> v = Verifier(load_example("stack_chairs").problem)
+    >>> r = v.verify(["pick yellow_chair", "place on purple_chair"])
+    >>> r.valid, r.steps[1].delta.added_edges[0]
+    (True, Edge(source='yellow_chair', relation='ontop', target='purple_chair'))
+    """
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        d = problem.domain
+        self._schemas = d.schemas
+        self._statics = d.static_predicates
+        self._adders = d.adders
+        self._ids = problem.ids
+        self._names = problem.names
+        self._id_set = frozenset(problem.ids)
+        self._pddl_set = frozenset(problem.names)
+        self._types = problem.objects
+        self._guard: dict[str, str] = {}
+        for a in problem.static:
+            if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
+                self._guard[a[2]] = a[1]
+        self._cache: dict[tuple[str, tuple[str, ...]], tuple[frozenset, frozenset, frozenset]] = {}
+        self._beside: dict[str, list[Edge]] = {}
+        for e in problem.graph.edges:
+            if e.relation == "beside":
+                for end in (e.source, e.target):
+                    self._beside.setdefault(self._ids[end], []).append(e)
+        self.initial: State = problem.init
+
+    # -- grounding ------------------------------------------------------------
+    def _sub(self, schema: Schema, args: tuple[str, ...]) -> tuple[frozenset, frozenset, frozenset]:
+        key = (schema.name, args)
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = self._cache[key] = schema.ground(args)
+        return hit
+
+    def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
+        schema = self._schemas[name]
+        pre, add, delete = self._sub(schema, args)
+        d = self.problem.domain
+        for a, (_, t) in zip(args, schema.params):
+            if not a.startswith("?") and not d.is_subtype(self._types.get(a, "object"), t):
+                typ = self._types.get(a, "object")
+                kind = next((k for k in d.ancestors(typ)[1:] if k not in ("physical", "object")), typ)
+                return Grounded(schema, args, pre, add, delete, f"{self._word(a)} is a {typ} ({kind}); "
+                                f"{name} needs a {t} object there")
+        return Grounded(schema, args, pre, add, delete)
+
+    def _word(self, name: str) -> str:
+        return self._names.get(name, name)
+
+    @staticmethod
+    def _location(state: State, x: str) -> Atom | None:
+        for a in state:
+            if (a[0] == "ontop" or a[0] == "inside") and a[1] == x:
+                return a
+        return None
+
+    @staticmethod
+    def _held(state: State) -> str | None:
+        for a in state:
+            if a[0] == "holding":
+                return a[1]
+        return None
+
+    def ground(self, cmd: Command | PDDLCall, state: State) -> Grounded:
+        """Bind a command to a PDDL action in ``state`` (implied arguments filled in)."""
+        if isinstance(cmd, PDDLCall):
+            args = tuple(self._ids.get(a, a.lower()) for a in cmd.args)
+            return self._grounded(cmd.name, args)
+        verb = cmd.verb
+        x = self._ids[cmd.args[0]]
+        d = self.problem.domain
+        t = self._types[x]
+        if verb == "pick":
+            loc = self._location(state, x)
+            if loc is not None and loc[0] == "inside":
+                return self._grounded("pick-out", (x, loc[2]))
+            return self._grounded("pick", (x, loc[2] if loc else "?s"))
+        if verb in ("place_on", "place_inside"):
+            o = self._held(state) or "?o"
+            if verb == "place_inside":
+                return self._grounded("place-inside", (o, x))
+            if d.is_subtype(t, "furniture"):
+                return self._grounded("place-on-surface", (o, x))
+            if d.is_subtype(t, "box"):
+                return self._grounded("place-on-box", (o, x))
+            return self._grounded("place-on", (o, x))
+        if verb == "open":
+            return self._grounded("open", (x, self._guard.get(x, x)))
+        if verb == "close":
+            return self._grounded("close", (x,))
+        return self._grounded(verb.replace("_", "-"), (x,))
+
+    # -- explanations ---------------------------------------------------------
+    def explain(self, atom: Atom, state: State, verb: str) -> str:
+        """An unmet precondition as a sentence in scene-graph words."""
+        w = self._word
+        p, args = atom[0], atom[1:]
+        x = args[0] if args else None
+        if p == "handempty":
+            held = self._held(state)
+            return f"the gripper holds {w(held) if held else 'something'}; {verb} needs an empty gripper"
+        if p == "holding":
+            held = self._held(state)
+            if x == "?o" or held is None:
+                return f"the gripper is empty; {verb} needs the object to place in the gripper"
+            return f"the gripper holds {w(held)}, not {w(x)}"  # type: ignore[arg-type]
+        if p == "clear":
+            if self._held(state) == x:
+                return f"{w(x)} is in the gripper"  # type: ignore[arg-type]
+            above = [w(a[1]) for a in state if a[0] == "ontop" and a[2] == x]
+            if above:
+                return f"{', '.join(sorted(above))} {'is' if len(above) == 1 else 'are'} on top of {w(x)}; " \
+                       f"{verb} needs nothing on it"  # type: ignore[arg-type]
+            return f"{w(x)} is not clear"  # type: ignore[arg-type]
+        if p == "ontop" and args[1] == "?s":
+            if self._held(state) == x:
+                return f"{w(x)} is already in the gripper"  # type: ignore[arg-type]
+            return f"{w(x)} is not on or inside anything"  # type: ignore[arg-type]
+        if p == "opened":
+            return f"{w(x)} is closed; {verb} needs it open"  # type: ignore[arg-type]
+        if p == "closed":
+            if len(args) == 1 and verb == "open":
+                return f"{w(x)} is already open"  # type: ignore[arg-type]
+            return f"{w(x)} is open; {verb} needs it closed"  # type: ignore[arg-type]
+        if p == "turned-off":
+            return f"{w(x)} is already on"  # type: ignore[arg-type]
+        if p == "turned-on":
+            return f"{w(x)} is off; {verb} needs it on"  # type: ignore[arg-type]
+        if p == "uncontained":
+            loc = self._location(state, x)  # type: ignore[arg-type]
+            where = f" {w(loc[2])}" if loc else " a container"
+            return f"{w(x)} is inside{where}; nothing can be stacked on things inside a container"  # type: ignore[arg-type]
+        cat = self._types.get(x or "", "?")
+        if p == "support":
+            return f"{w(x)} is a {cat}; nothing can be placed on top of it"  # type: ignore[arg-type]
+        if p == "container":
+            return f"{w(x)} is a {cat}; nothing can be placed inside it"  # type: ignore[arg-type]
+        if p == "packable":
+            return f"{w(x)} is a {cat}; it does not fit inside a container"  # type: ignore[arg-type]
+        if p == "openable":
+            return f"{w(x)} is a {cat}; it cannot be opened or closed"  # type: ignore[arg-type]
+        if p == "guard":
+            return f"{w(x)} does not block {w(args[1])}"  # type: ignore[arg-type]
+        word = PREDICATE_STATES.get(p)
+        if word:
+            return f"{w(x)} is not {word}"  # type: ignore[arg-type]
+        return f"({' '.join((p, *(w(a) for a in args)))}) does not hold"
+
+    def _explain_guard_block(self, atom: Atom, target: str, state: State) -> str:
+        return (f"{self._word(atom[1])} is open and blocks {self._word(target)} below it; "
+                f"close {self._word(atom[1])} first")
+
+    # -- one step ---------------------------------------------------------------
+    def step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int = 0,
+             seen: set[Atom] | frozenset[Atom] = frozenset()) -> StepResult:
+        """Check and apply one proposed action.
+
+        Args:
+            state: the current state.
+            proposal: a command, a whole LLM reply, a structured action or a :class:`Parsed`.
+            index: the step's position (for the report).
+            seen: every atom that held at an earlier state of the trajectory
+                (for ``wrong_order``); the verifier's :meth:`verify` keeps it.
+        """
+        parsed = proposal if isinstance(proposal, Parsed) else self.parse(proposal)
+        goal = self.problem.goal
+        text = parsed.text
+
+        def report(valid: bool, err: ErrorKind | None, msg: str, *, command: str | None = None,
+                   action: str | None = None, unmet: tuple[Unmet, ...] = (), delta: Delta = _EMPTY,
+                   new: State = state, suggestion: str | None = None) -> StepResult:
+            if goal is None:
+                prog, sat = 0.0, False
+            else:
+                s_, t_ = counts(goal, new)
+                prog, sat = (s_ / t_ if t_ else 1.0), holds(goal, new)
+            return StepResult(StepReport(index, text, command, action, valid, True, err, msg, unmet, delta, prog, sat,
+                                         suggestion), new)
+
+        if not parsed.ok:
+            cmd_text = str(parsed.command) if parsed.command is not None else None
+            return report(False, _PARSE_KIND[parsed.status], parsed.message, command=cmd_text,
+                          suggestion=parsed.suggestion)
+        cmd = parsed.command
+        assert cmd is not None
+        if isinstance(cmd, Command) and cmd.verb == "end":
+            ok = goal is None or holds(goal, state)
+            return report(ok, None if ok else ErrorKind.PREMATURE_END,
+                          "END: the goal holds" if ok else "END, but the goal does not hold yet", command="END")
+        if isinstance(cmd, PDDLCall):
+            schema = self._schemas.get(cmd.name)
+            if schema is None:
+                from gsr_sym._suggest import did_you_mean
+
+                return report(False, ErrorKind.UNKNOWN_ACTION,
+                              f"unknown action '{cmd.name}'{did_you_mean(cmd.name, self._schemas)}")
+            if len(cmd.args) != schema.arity:
+                return report(False, ErrorKind.ARITY, f"{cmd.name} takes {schema.arity} argument(s), "
+                              f"got {len(cmd.args)}")
+        g = self.ground(cmd, state)
+        verb = VERB_TEXT[cmd.verb] if isinstance(cmd, Command) else cmd.name
+        command = str(cmd)
+        if isinstance(cmd, Command) and cmd.held is not None:
+            held = self._held(state)
+            if held != self._ids.get(cmd.held):
+                a = ("holding", self._ids[cmd.held])
+                return report(False, ErrorKind.MISSING_STEP if a not in seen else ErrorKind.WRONG_ORDER,
+                              self.explain(a, state, verb), command=command, action=g.text,
+                              unmet=(Unmet(_atom_text(a), self.explain(a, state, verb), ErrorKind.MISSING_STEP),))
+        if g.type_error is not None:
+            return report(False, ErrorKind.AFFORDANCE, g.type_error, command=command, action=g.text)
+        unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
+        if not unmet_atoms:
+            add = g.add - state
+            removed = g.delete & state
+            new = (state - g.delete) | g.add
+            if not add and not removed:
+                return report(True, ErrorKind.ADDITIONAL_STEP, "every effect already holds", command=command,
+                              action=g.text, new=new)
+            return report(True, None, "ok", command=command, action=g.text, delta=self._delta(state, new, add, removed),
+                          new=new)
+        unmet: list[Unmet] = []
+        target = g.args[0] if g.args else ""
+        static_unmet = [a for a in unmet_atoms if a[0] in self._statics]
+        if static_unmet:  # the kind of object is wrong: the fluent conditions say nothing more
+            unmet_atoms = [a for a in static_unmet if a[0] != "guard"] or static_unmet
+        for a in sorted(unmet_atoms, key=_unmet_order):
+            if a[0] in self._statics:
+                kind = ErrorKind.AFFORDANCE
+            elif a in seen:
+                kind = ErrorKind.WRONG_ORDER
+            else:
+                kind = ErrorKind.MISSING_STEP
+            if a[0] == "closed" and g.schema is not None and g.schema.name == "open" and a[1] != target:
+                sentence = self._explain_guard_block(a, target, state)
+            else:
+                sentence = self.explain(a, state, verb)
+            unmet.append(Unmet(_atom_text(a), sentence, kind))
+        known_add = {a for a in g.add if not any(x.startswith("?") for x in a[1:])}
+        known_del = {a for a in g.delete if not any(x.startswith("?") for x in a[1:])}
+        if any(u.kind is ErrorKind.AFFORDANCE for u in unmet):
+            err = ErrorKind.AFFORDANCE
+        elif known_add and known_add <= state and not (known_del & state):
+            err = ErrorKind.ADDITIONAL_STEP
+        elif any(u.kind is ErrorKind.WRONG_ORDER for u in unmet):
+            err = ErrorKind.WRONG_ORDER
+        else:
+            err = ErrorKind.MISSING_STEP
+        msg = "; ".join(u.sentence for u in unmet)
+        return report(False, err, msg, command=command, action=g.text, unmet=tuple(unmet))
+
+    def parse(self, proposal: str | Mapping[str, Any]) -> Parsed:
+        parsed = parse_reply(proposal, None)
+        cmd = parsed.command
+        if parsed.ok and cmd is not None:
+            pool = self._id_set | self._pddl_set if isinstance(cmd, PDDLCall) else self._id_set
+            from gsr_sym.actions import _check_ids
+
+            parsed = _check_ids(parsed.text, cmd, pool)
+        return parsed
+
+    def _delta(self, before: State, after: State, add: frozenset[Atom], removed: frozenset[Atom]) -> Delta:
+        w = self._word
+        added_edges = sorted(Edge(w(a[1]), a[0], w(a[2])) for a in add if a[0] in ("ontop", "inside"))
+        removed_edges = sorted(Edge(w(a[1]), a[0], w(a[2])) for a in removed if a[0] in ("ontop", "inside"))
+        moved = {a[1] for a in (*add, *removed) if a[0] in ("ontop", "inside")}
+        if moved and self._beside:
+            b0, b1 = self._beside_alive(before, moved), self._beside_alive(after, moved)
+            added_edges += sorted(b1 - b0)
+            removed_edges += sorted(b0 - b1)
+        changes: dict[str, tuple[list[str], list[str]]] = {}
+        for a in removed:
+            word = PREDICATE_STATES.get(a[0])
+            if word:
+                changes.setdefault(w(a[1]), ([], []))[0].append(word)
+        for a in add:
+            word = PREDICATE_STATES.get(a[0])
+            if word:
+                changes.setdefault(w(a[1]), ([], []))[1].append(word)
+        states = tuple(StateChange(n, tuple(sorted(r)), tuple(sorted(ad))) for n, (r, ad) in sorted(changes.items()))
+        hb, ha = self._held(before), self._held(after)
+        holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
+        return Delta(tuple(added_edges), tuple(removed_edges), states, holding)
+
+    def _beside_alive(self, state: State, moved: set[str]) -> set[Edge]:
+        home = self.problem._home
+        out = set()
+        for x in moved:
+            for e in self._beside.get(x, ()):
+                s, t = self._ids[e.source], self._ids[e.target]
+                if self._location(state, s) == home.get(s) and self._location(state, t) == home.get(t):
+                    out.add(e)
+        return out
+
+    # -- whole plans ------------------------------------------------------------
+    def verify(self, plan: Iterable[str | Mapping[str, Any]], *, mode: str = "continue",
+               state: State | None = None) -> PlanReport:
+        """Check a whole plan from ``state`` (the initial state by default).
+
+        Args:
+            plan: commands, whole replies or structured actions.
+            mode: ``continue`` (check every step; a failed step changes nothing)
+                or ``stop`` (stop at the first failure, like VAL).
+        """
+        if mode not in ("continue", "stop"):
+            raise ValueError(f"mode must be 'continue' or 'stop', got {mode!r}")
+        state = self.initial if state is None else state
+        goal = self.problem.goal
+        init_prog = 0.0 if goal is None else _ratio(counts(goal, state))
+        seen: set[Atom] = set(state)
+        steps: list[StepReport] = []
+        halted: ErrorKind | None = None
+        ended = False
+        for i, item in enumerate(plan):
+            text = item if isinstance(item, str) else str(dict(item))
+            if halted is not None:
+                prog = steps[-1].progress if steps else init_prog
+                sat = steps[-1].satisfied if steps else False
+                msg = "after END: not checked" if halted is ErrorKind.AFTER_END else "not checked (stop mode)"
+                steps.append(StepReport(i, text, None, None, False, False, halted, msg, (), _EMPTY, prog, sat))
+                continue
+            res = self.step(state, item, index=i, seen=seen)
+            steps.append(res.report)
+            if res.state is not state:
+                seen |= res.state
+            state = res.state
+            if res.report.command == "END" and res.report.error in (None, ErrorKind.PREMATURE_END):
+                ended = True
+                halted = ErrorKind.AFTER_END
+            elif not res.report.valid and mode == "stop":
+                halted = ErrorKind.NOT_CHECKED
+        return PlanReport(self.problem, tuple(steps), state, mode, init_prog, ended)
+
+
+def _ratio(st: tuple[int, int]) -> float:
+    return st[0] / st[1] if st[1] else 1.0
+
+
+_ORDER = {"packable": 0, "support": 0, "container": 0, "openable": 0, "holding": 1, "handempty": 1}
+
+
+def _unmet_order(a: Atom) -> tuple[int, Atom]:
+    return (_ORDER.get(a[0], 2), a)
+
+
+def _atom_text(a: Atom) -> str:
+    return f"({' '.join(a)})"
+
+
+def verify_plan(graph: SceneGraph, plan: Sequence[str | Mapping[str, Any]], *, goal: str | None = None,
+                domain: str = "gsr", mode: str = "continue", instruction: str | None = None) -> PlanReport:
+    """Compile ``graph`` (and ``goal``) and verify ``plan`` on it in one call."""
+    from gsr_sym.compile import compile_graph
+
+    return Verifier(compile_graph(graph, domain, goal=goal, instruction=instruction)).verify(plan, mode=mode)
+
+
+__all__ = ["ErrorKind", "Grounded", "PlanReport", "StepReport", "StepResult", "Unmet", "Verifier", "verify_plan"]
