@@ -142,6 +142,8 @@ class Problem:
 
         for n in self.graph.nodes:
             states = frozenset(fluent_states.get(self.ids[n.id], ()))
+            if not self.category(self.ids[n.id]).openable:  # a lidless container's (opened x) is implied
+                states -= {"open", "closed"}
             nodes.append(n if states == n.states else replace(n, states=states))
         return scene_graph(nodes, edges, holding, meta=self.graph.meta)
 
@@ -205,7 +207,8 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
     cats: dict[str, Category] = {}
     for n in graph.nodes:
         cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
-    colors = sorted({c.lower() for n in graph.nodes if (c := n.color)})
+    # every palette colour is an object, so a goal may name a colour no node has
+    colors = sorted({c.lower() for n in graph.nodes if (c := n.color)} | {c.lower() for c in tax.colors})
     for c in colors:
         if not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha():
             raise CompileError(f"colour '{c}' is not a valid name", where="attributes.color")

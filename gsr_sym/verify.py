@@ -420,11 +420,11 @@ class Verifier:
             else:
                 sentence = self.explain(a, state, verb)
             unmet.append(Unmet(_atom_text(a), sentence, kind))
-        known_add = {a for a in g.add if not any(x.startswith("?") for x in a[1:])}
-        known_del = {a for a in g.delete if not any(x.startswith("?") for x in a[1:])}
+        placeholders = any(x.startswith("?") for a in (*g.add, *g.delete) for x in a[1:])
         if any(u.kind is ErrorKind.AFFORDANCE for u in unmet):
             err = ErrorKind.AFFORDANCE
-        elif known_add and known_add <= state and not (known_del & state):
+        elif (not placeholders and g.add <= state and not (g.delete & state)) or (
+                g.schema is not None and g.schema.name == "pick" and ("holding", target) in state):
             err = ErrorKind.ADDITIONAL_STEP
         elif any(u.kind is ErrorKind.WRONG_ORDER for u in unmet):
             err = ErrorKind.WRONG_ORDER
