@@ -83,12 +83,16 @@ class Problem:
             return replace(self, goal_formula=None, goal=None, instruction=instruction)
         formula = parse_formula(_rename(goal, self.ids) if isinstance(goal, SExpr) else _rename_text(goal, self.ids),
                                 self.domain, self.objects)
-        return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static),
+        return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static, self.init),
                        instruction=instruction if instruction is not None else self.instruction)
 
     # -- output --------------------------------------------------------------
-    def to_pddl(self) -> str:
-        """The problem file; deterministic (objects grouped by type, atoms sorted)."""
+    def to_pddl(self, *, objects: bool = True) -> str:
+        """The problem file; deterministic (objects grouped by type, atoms sorted).
+
+        With ``objects=False`` the ``:objects`` section is left out (for a domain
+        that declares them as constants).
+        """
         by_type: dict[str, list[str]] = {}
         for name, t in self.objects.items():
             by_type.setdefault(t, []).append(name)
@@ -99,8 +103,9 @@ class Problem:
         if self.goal is not None and not is_conjunctive(self.goal):
             note = ";; the goal is not a conjunction of atoms: STRIPS-only planners cannot read it\n"
         instr = f";; {self.instruction}\n" if self.instruction else ""
+        objs = f"  (:objects\n{objs})\n" if objects else ""
         return (f"{instr}{note}(define (problem {self.name})\n  (:domain {self.domain.name})\n"
-                f"  (:objects\n{objs})\n  (:init\n{init})\n  (:goal {goal}))\n")
+                f"{objs}  (:init\n{init})\n  (:goal {goal}))\n")
 
     # -- back to the scene graph ------------------------------------------------
     def to_graph(self, state: Iterable[Atom]) -> SceneGraph:

@@ -177,3 +177,17 @@ def test_negative_goal_literals(box_scene):
     p = compile_graph(box_scene, goal="(and (not (opened d_top)) (not (ontop blue_cube_1 red_cube_2)))")
     r = run(p, ["close d_top", "pick blue_cube_1", "place on table"])
     assert [s.progress for s in r.steps] == [0.5, 1.0, 1.0] and r.goal_satisfied
+
+
+def test_initially_selects_objects_by_where_they_start(box_scene):
+    p = compile_graph(box_scene, goal="(forall (?x - movable) (imply (initially (ontop ?x red_cube_2)) (inside ?x red_box)))")
+    from gsr_sym.pddl.formula import literals
+
+    assert [l.atom for l in literals(p.goal)] == [("inside", "blue_cube_1", "red_box")]
+
+
+def test_assignment_goal_with_distinct_drawers(box_scene):
+    goal = ("(exists (?a ?b - drawer) (and (not (= ?a ?b)) (inside red_cube_1 ?a) (inside mug_1 ?b)))")
+    p = compile_graph(box_scene, goal=goal)
+    r = run(p, ["pick red_cube_1", "place inside d_top", "pick mug_1", "place inside d_top"])
+    assert r.steps[1].progress == 0.5 and r.steps[3].progress == 0.5 and not r.goal_satisfied

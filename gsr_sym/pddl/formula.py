@@ -158,7 +158,7 @@ class Formula:
         return self.text
 
 
-_CONNECTIVES = {"and", "or", "not", "imply", "forall", "exists"}
+_CONNECTIVES = {"and", "or", "not", "imply", "forall", "exists", "=", "initially"}
 
 
 def parse_formula(text: str | SExpr, domain: Domain, objects: Mapping[str, str], *,
@@ -198,6 +198,18 @@ def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: di
         if len(args) != 1:
             raise GoalError("(not …) takes exactly one formula", where=source)
         _check(args[0], domain, objects, bound, source)
+    elif head == "=":
+        if len(args) != 2 or not all(isinstance(a, str) for a in args):
+            raise GoalError("(= A B) compares two names or variables", where=source)
+        for a in args:
+            if a.startswith("?") and a not in bound:  # type: ignore[union-attr]
+                raise GoalError(f"variable {a} is not bound by forall/exists", where=source)
+            if not a.startswith("?") and a not in objects:  # type: ignore[union-attr]
+                raise GoalError(f"unknown object '{a}' in (= …){did_you_mean(a, objects)}", where=source)  # type: ignore[arg-type]
+    elif head == "initially":
+        if len(args) != 1:
+            raise GoalError("(initially FORMULA) takes exactly one formula", where=source)
+        _check(args[0], domain, objects, bound, source)
     elif head == "imply":
         if len(args) != 2:
             raise GoalError("(imply A B) takes exactly two formulas", where=source)
@@ -231,8 +243,14 @@ def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: di
                 raise GoalError(f"'{a}' is a {objects[a]}, but ({head} …) needs a {ptype} there", where=source)
 
 
-def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static: frozenset[Atom]) -> Ground:
-    """Expand quantifiers over ``objects`` and fold static atoms using ``static`` (the static facts)."""
+def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static: frozenset[Atom],
+           init: frozenset[Atom] | None = None) -> Ground:
+    """Expand quantifiers over ``objects``, fold static atoms using ``static`` (the static facts),
+    ``(= a b)`` by name, and ``(initially φ)`` by evaluating φ on ``init`` (the initial state).
+
+    ``initially`` lets a goal pick its objects by where they start ("all items
+    from the yellow box"): it is not PDDL, and it is gone after grounding.
+    """
     by_type: dict[str, list[str]] = {}
     for name in sorted(objects):
         for t in domain.ancestors(objects[name]):
@@ -250,6 +268,13 @@ def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static:
         if head in ("and", "or"):
             parts = [go(a, env, positive) for a in args]  # type: ignore[arg-type]
             return _and(parts) if (head == "and") == positive else _or(parts)
+        if head == "=":
+            a, b = (env.get(x, x) for x in args)  # type: ignore[arg-type]
+            return Const((a == b) is positive)
+        if head == "initially":
+            if init is None:
+                raise GoalError("(initially …) needs the initial state", where="goal")
+            return Const(holds(go(args[0], env, True), init) is positive)  # type: ignore[arg-type]
         if head in ("forall", "exists"):
             variables = parse_typed_list(args[0].items, "goal", args[0])  # type: ignore[union-attr]
             pools = [by_type.get(t, []) for _, t in variables]
