@@ -34,7 +34,10 @@
     ;; categories of the scene-graph taxonomy (domains/gsr.taxonomy.json)
     table floor cabinet shelf counter - furniture
     cube mug chair book milk popcorn ketchup mustard can bottle fruit plate bowl tray - item
-    coffee_machine microwave fridge - appliance)
+    mayo bbq_sauce orange_juice yogurt butter cream_cheese tomato_sauce cookies tuna corn - item
+    pan pot cutting_board basket colander vase plant - item
+    coffee_machine microwave fridge oven dishwasher espresso_machine toaster kettle blender - appliance
+    rice_cooker air_fryer mixer juicer food_processor lamp - appliance)
 
   (:predicates
     ;; robot

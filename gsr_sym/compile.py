@@ -158,7 +158,7 @@ def _rename(e: SExpr | str, ids: Mapping[str, str]) -> SExpr | str:
     if not isinstance(e, SExpr) or not e.items:
         return e
     head = e.items[0]
-    if head in ("and", "or", "not", "imply"):
+    if head in ("and", "or", "not", "imply", "initially"):
         return SExpr((head, *(_rename(x, ids) for x in e.items[1:])), e.line)
     if head in ("forall", "exists") and len(e.items) == 3:
         return SExpr((head, e.items[1], _rename(e.items[2], ids)), e.line)

@@ -18,9 +18,15 @@ import random
 from gsr_sym.scene_graph import Node, SceneGraph
 
 
+#: Attributes left out of the prompt text (bookkeeping, not something to reason about).
+_HIDDEN = frozenset({"asset"})
+
+
 def _node_text(n: Node) -> str:
     bits = [n.category]
     for k in sorted(n.attributes):
+        if k in _HIDDEN:
+            continue
         v = n.attributes[k]
         if isinstance(v, (str, int, float)) and not isinstance(v, bool):
             bits.append(str(v) if k == "color" else f"{k}={v}")

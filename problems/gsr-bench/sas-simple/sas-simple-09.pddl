@@ -1,0 +1,56 @@
+;; Transfer all items from the yellow box to the red box.
+(define (problem sas-simple-09)
+  (:domain gsr)
+  (:objects
+    red_box yellow_box - box
+    black blue brown green grey orange pink purple red silver white yellow - color
+    cream_cheese_1 - cream_cheese
+    yellow_cube_1 - cube
+    ketchup_1 - ketchup
+    mayo_1 - mayo
+    orange_juice_1 - orange_juice
+    table_obj - table)
+  (:init
+    (clear cream_cheese_1)
+    (clear ketchup_1)
+    (clear mayo_1)
+    (clear orange_juice_1)
+    (clear red_box)
+    (clear table_obj)
+    (clear yellow_box)
+    (clear yellow_cube_1)
+    (closed red_box)
+    (closed yellow_box)
+    (container red_box)
+    (container yellow_box)
+    (guard red_box red_box)
+    (guard yellow_box yellow_box)
+    (handempty)
+    (has-color cream_cheese_1 silver)
+    (has-color ketchup_1 red)
+    (has-color mayo_1 white)
+    (has-color orange_juice_1 orange)
+    (has-color red_box red)
+    (has-color table_obj brown)
+    (has-color yellow_box yellow)
+    (has-color yellow_cube_1 yellow)
+    (inside cream_cheese_1 yellow_box)
+    (inside ketchup_1 yellow_box)
+    (inside mayo_1 yellow_box)
+    (inside orange_juice_1 yellow_box)
+    (inside yellow_cube_1 yellow_box)
+    (ontop red_box table_obj)
+    (ontop yellow_box table_obj)
+    (openable red_box)
+    (openable yellow_box)
+    (packable cream_cheese_1)
+    (packable ketchup_1)
+    (packable mayo_1)
+    (packable orange_juice_1)
+    (packable yellow_cube_1)
+    (support table_obj)
+    (support yellow_cube_1)
+    (uncontained red_box)
+    (uncontained table_obj)
+    (uncontained yellow_box))
+  (:goal (and (inside cream_cheese_1 red_box) (inside ketchup_1 red_box) (inside mayo_1 red_box) (inside orange_juice_1 red_box) (inside yellow_cube_1 red_box))))

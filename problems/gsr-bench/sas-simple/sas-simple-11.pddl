@@ -1,0 +1,61 @@
+;; Transfer all items from the yellow box to the red box.
+(define (problem sas-simple-11)
+  (:domain gsr)
+  (:objects
+    bbq_sauce_1 - bbq_sauce
+    red_box yellow_box - box
+    black blue brown green grey orange pink purple red silver white yellow - color
+    corn_1 - corn
+    blue_cube_1 - cube
+    ketchup_1 - ketchup
+    milk_1 - milk
+    popcorn_1 - popcorn
+    table_obj - table)
+  (:init
+    (clear bbq_sauce_1)
+    (clear blue_cube_1)
+    (clear corn_1)
+    (clear ketchup_1)
+    (clear milk_1)
+    (clear popcorn_1)
+    (clear red_box)
+    (clear table_obj)
+    (clear yellow_box)
+    (closed red_box)
+    (closed yellow_box)
+    (container red_box)
+    (container yellow_box)
+    (guard red_box red_box)
+    (guard yellow_box yellow_box)
+    (handempty)
+    (has-color bbq_sauce_1 brown)
+    (has-color blue_cube_1 blue)
+    (has-color corn_1 green)
+    (has-color ketchup_1 red)
+    (has-color milk_1 white)
+    (has-color popcorn_1 yellow)
+    (has-color red_box red)
+    (has-color table_obj brown)
+    (has-color yellow_box yellow)
+    (inside bbq_sauce_1 yellow_box)
+    (inside blue_cube_1 yellow_box)
+    (inside corn_1 yellow_box)
+    (inside ketchup_1 yellow_box)
+    (inside milk_1 yellow_box)
+    (inside popcorn_1 yellow_box)
+    (ontop red_box table_obj)
+    (ontop yellow_box table_obj)
+    (openable red_box)
+    (openable yellow_box)
+    (packable bbq_sauce_1)
+    (packable blue_cube_1)
+    (packable corn_1)
+    (packable ketchup_1)
+    (packable milk_1)
+    (packable popcorn_1)
+    (support blue_cube_1)
+    (support table_obj)
+    (uncontained red_box)
+    (uncontained table_obj)
+    (uncontained yellow_box))
+  (:goal (and (inside bbq_sauce_1 red_box) (inside blue_cube_1 red_box) (inside corn_1 red_box) (inside ketchup_1 red_box) (inside milk_1 red_box) (inside popcorn_1 red_box))))

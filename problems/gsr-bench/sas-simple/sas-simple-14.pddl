@@ -1,0 +1,62 @@
+;; Transfer all items from the yellow box to the red box.
+(define (problem sas-simple-14)
+  (:domain gsr)
+  (:objects
+    bbq_sauce_1 - bbq_sauce
+    book_1 - book
+    red_box yellow_box - box
+    black blue brown green grey orange pink purple red silver white yellow - color
+    cream_cheese_1 - cream_cheese
+    blue_cube_1 - cube
+    ketchup_1 - ketchup
+    table_obj - table
+    tomato_sauce_1 - tomato_sauce)
+  (:init
+    (clear bbq_sauce_1)
+    (clear blue_cube_1)
+    (clear book_1)
+    (clear cream_cheese_1)
+    (clear ketchup_1)
+    (clear red_box)
+    (clear table_obj)
+    (clear tomato_sauce_1)
+    (clear yellow_box)
+    (closed red_box)
+    (closed yellow_box)
+    (container red_box)
+    (container yellow_box)
+    (guard red_box red_box)
+    (guard yellow_box yellow_box)
+    (handempty)
+    (has-color bbq_sauce_1 brown)
+    (has-color blue_cube_1 blue)
+    (has-color book_1 green)
+    (has-color cream_cheese_1 silver)
+    (has-color ketchup_1 red)
+    (has-color red_box red)
+    (has-color table_obj brown)
+    (has-color tomato_sauce_1 red)
+    (has-color yellow_box yellow)
+    (inside bbq_sauce_1 yellow_box)
+    (inside blue_cube_1 yellow_box)
+    (inside book_1 yellow_box)
+    (inside cream_cheese_1 yellow_box)
+    (inside ketchup_1 yellow_box)
+    (inside tomato_sauce_1 yellow_box)
+    (ontop red_box table_obj)
+    (ontop yellow_box table_obj)
+    (openable red_box)
+    (openable yellow_box)
+    (packable bbq_sauce_1)
+    (packable blue_cube_1)
+    (packable book_1)
+    (packable cream_cheese_1)
+    (packable ketchup_1)
+    (packable tomato_sauce_1)
+    (support blue_cube_1)
+    (support book_1)
+    (support table_obj)
+    (uncontained red_box)
+    (uncontained table_obj)
+    (uncontained yellow_box))
+  (:goal (and (inside bbq_sauce_1 red_box) (inside blue_cube_1 red_box) (inside book_1 red_box) (inside cream_cheese_1 red_box) (inside ketchup_1 red_box) (inside tomato_sauce_1 red_box))))

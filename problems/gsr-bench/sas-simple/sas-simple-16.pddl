@@ -1,0 +1,61 @@
+;; Transfer all items from the yellow box to the red box.
+(define (problem sas-simple-16)
+  (:domain gsr)
+  (:objects
+    bbq_sauce_1 - bbq_sauce
+    red_box yellow_box - box
+    black blue brown green grey orange pink purple red silver white yellow - color
+    green_cube_1 - cube
+    milk_1 - milk
+    table_obj - table
+    tomato_sauce_1 - tomato_sauce
+    tuna_1 - tuna
+    vase_1 - vase)
+  (:init
+    (clear bbq_sauce_1)
+    (clear green_cube_1)
+    (clear milk_1)
+    (clear red_box)
+    (clear table_obj)
+    (clear tomato_sauce_1)
+    (clear tuna_1)
+    (clear vase_1)
+    (clear yellow_box)
+    (closed red_box)
+    (closed yellow_box)
+    (container red_box)
+    (container yellow_box)
+    (guard red_box red_box)
+    (guard yellow_box yellow_box)
+    (handempty)
+    (has-color bbq_sauce_1 brown)
+    (has-color green_cube_1 green)
+    (has-color milk_1 white)
+    (has-color red_box red)
+    (has-color table_obj brown)
+    (has-color tomato_sauce_1 red)
+    (has-color tuna_1 blue)
+    (has-color vase_1 blue)
+    (has-color yellow_box yellow)
+    (inside bbq_sauce_1 yellow_box)
+    (inside green_cube_1 yellow_box)
+    (inside milk_1 yellow_box)
+    (inside tomato_sauce_1 yellow_box)
+    (inside tuna_1 yellow_box)
+    (inside vase_1 yellow_box)
+    (ontop red_box table_obj)
+    (ontop yellow_box table_obj)
+    (openable red_box)
+    (openable yellow_box)
+    (packable bbq_sauce_1)
+    (packable green_cube_1)
+    (packable milk_1)
+    (packable tomato_sauce_1)
+    (packable tuna_1)
+    (packable vase_1)
+    (support green_cube_1)
+    (support table_obj)
+    (uncontained red_box)
+    (uncontained table_obj)
+    (uncontained yellow_box))
+  (:goal (and (inside bbq_sauce_1 red_box) (inside green_cube_1 red_box) (inside milk_1 red_box) (inside tomato_sauce_1 red_box) (inside tuna_1 red_box) (inside vase_1 red_box))))

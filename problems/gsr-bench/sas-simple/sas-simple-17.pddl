@@ -1,0 +1,55 @@
+;; Transfer all items from the yellow box to the red box.
+(define (problem sas-simple-17)
+  (:domain gsr)
+  (:objects
+    bbq_sauce_1 - bbq_sauce
+    red_box yellow_box - box
+    black blue brown green grey orange pink purple red silver white yellow - color
+    cookies_1 - cookies
+    corn_1 - corn
+    cream_cheese_1 - cream_cheese
+    table_obj - table
+    tuna_1 - tuna)
+  (:init
+    (clear bbq_sauce_1)
+    (clear cookies_1)
+    (clear corn_1)
+    (clear cream_cheese_1)
+    (clear red_box)
+    (clear table_obj)
+    (clear tuna_1)
+    (clear yellow_box)
+    (closed red_box)
+    (closed yellow_box)
+    (container red_box)
+    (container yellow_box)
+    (guard red_box red_box)
+    (guard yellow_box yellow_box)
+    (handempty)
+    (has-color bbq_sauce_1 brown)
+    (has-color cookies_1 blue)
+    (has-color corn_1 green)
+    (has-color cream_cheese_1 silver)
+    (has-color red_box red)
+    (has-color table_obj brown)
+    (has-color tuna_1 blue)
+    (has-color yellow_box yellow)
+    (inside bbq_sauce_1 yellow_box)
+    (inside cookies_1 yellow_box)
+    (inside corn_1 yellow_box)
+    (inside cream_cheese_1 yellow_box)
+    (inside tuna_1 yellow_box)
+    (ontop red_box table_obj)
+    (ontop yellow_box table_obj)
+    (openable red_box)
+    (openable yellow_box)
+    (packable bbq_sauce_1)
+    (packable cookies_1)
+    (packable corn_1)
+    (packable cream_cheese_1)
+    (packable tuna_1)
+    (support table_obj)
+    (uncontained red_box)
+    (uncontained table_obj)
+    (uncontained yellow_box))
+  (:goal (and (inside bbq_sauce_1 red_box) (inside cookies_1 red_box) (inside corn_1 red_box) (inside cream_cheese_1 red_box) (inside tuna_1 red_box))))

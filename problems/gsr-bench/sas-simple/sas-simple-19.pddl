@@ -1,0 +1,61 @@
+;; Transfer all items from the yellow box to the red box.
+(define (problem sas-simple-19)
+  (:domain gsr)
+  (:objects
+    red_box yellow_box - box
+    butter_1 - butter
+    black blue brown green grey orange pink purple red silver white yellow - color
+    cookies_1 - cookies
+    blue_cube_1 - cube
+    popcorn_1 - popcorn
+    table_obj - table
+    vase_1 - vase
+    yogurt_1 - yogurt)
+  (:init
+    (clear blue_cube_1)
+    (clear butter_1)
+    (clear cookies_1)
+    (clear popcorn_1)
+    (clear red_box)
+    (clear table_obj)
+    (clear vase_1)
+    (clear yellow_box)
+    (clear yogurt_1)
+    (closed red_box)
+    (closed yellow_box)
+    (container red_box)
+    (container yellow_box)
+    (guard red_box red_box)
+    (guard yellow_box yellow_box)
+    (handempty)
+    (has-color blue_cube_1 blue)
+    (has-color butter_1 yellow)
+    (has-color cookies_1 blue)
+    (has-color popcorn_1 yellow)
+    (has-color red_box red)
+    (has-color table_obj brown)
+    (has-color vase_1 blue)
+    (has-color yellow_box yellow)
+    (has-color yogurt_1 white)
+    (inside blue_cube_1 yellow_box)
+    (inside butter_1 yellow_box)
+    (inside cookies_1 yellow_box)
+    (inside popcorn_1 yellow_box)
+    (inside vase_1 yellow_box)
+    (inside yogurt_1 yellow_box)
+    (ontop red_box table_obj)
+    (ontop yellow_box table_obj)
+    (openable red_box)
+    (openable yellow_box)
+    (packable blue_cube_1)
+    (packable butter_1)
+    (packable cookies_1)
+    (packable popcorn_1)
+    (packable vase_1)
+    (packable yogurt_1)
+    (support blue_cube_1)
+    (support table_obj)
+    (uncontained red_box)
+    (uncontained table_obj)
+    (uncontained yellow_box))
+  (:goal (and (inside blue_cube_1 red_box) (inside butter_1 red_box) (inside cookies_1 red_box) (inside popcorn_1 red_box) (inside vase_1 red_box) (inside yogurt_1 red_box))))
