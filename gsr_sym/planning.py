@@ -14,6 +14,8 @@ unified-planning is imported here, lazily, never on the verifier's path.
 
 from __future__ import annotations
 
+import os
+import tempfile
 import time
 from dataclasses import dataclass
 from itertools import product
@@ -159,8 +161,16 @@ def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | 
 
     t0 = time.perf_counter()
     up_problem = PDDLReader().parse_problem_string(dom, prob)
-    with OneshotPlanner(name=engine) as p:
-        res = p.solve(up_problem, timeout=None if engine.startswith("pyperplan") else timeout)
+    # Fast Downward leaves its plan and translator output in the working directory:
+    # run it in a private one so that parallel workers never read each other's plans.
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="gsr-sym-plan-") as scratch:
+        os.chdir(scratch)
+        try:
+            with OneshotPlanner(name=engine) as p:
+                res = p.solve(up_problem, timeout=None if engine.startswith("pyperplan") else timeout)
+        finally:
+            os.chdir(here)
     seconds = time.perf_counter() - t0
     if res.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY) and res.plan is not None:
         acts = []

@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import random
 
-from gsr_sym.scene_graph import Node, SceneGraph
+from collections.abc import Iterable
+
+from gsr_sym.scene_graph import Edge, Node, SceneGraph
 
 
 #: Attributes left out of the prompt text (bookkeeping, not something to reason about).
@@ -38,13 +40,20 @@ def _node_text(n: Node) -> str:
 
 def render(graph: SceneGraph, *, seed: int | None = None) -> str:
     """The graph as three lines of text (objects, relations, robot)."""
-    nodes = list(graph.nodes)
-    edges = list(graph.edges)
+    return render_parts(graph.nodes, graph.edges, graph.holding, seed=seed)
+
+
+def render_parts(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | None, *,
+                 seed: int | None = None) -> str:
+    """The same text from loose parts: for observations that need not be a consistent graph
+    (GSR-Bench's perception noise may drop or flip relations)."""
+    nodes = list(nodes)
+    edges = list(edges)
     if seed is not None:
         rng = random.Random(seed)
         rng.shuffle(nodes)
         rng.shuffle(edges)
-    robot = f"holding {graph.holding}" if graph.holding else "hand empty"
+    robot = f"holding {holding}" if holding else "hand empty"
     return (f"objects: {'; '.join(_node_text(n) for n in nodes)}\n"
             f"relations: {'; '.join(str(e) for e in edges) or 'none'}\n"
             f"robot: {robot}")

@@ -1,0 +1,245 @@
+"""The GSR-Bench runner: run a policy on tasks x trials x noise rates, in worker processes.
+
+Writes a results folder::
+
+    episodes.jsonl   one line per episode, every step's verifier report (sorted by noise, task, trial)
+    summary.json     per cell and noise: Task Progress, success rate, mean steps; the run's settings
+    table.md         TP, success rate and mean steps per cell (suite x level), one table per noise rate;
+                     with several noise rates also the paper's robustness table (suite x noise x level)
+    tp.png           a bar chart of TP per cell (one bar group per suite, one bar per level)
+
+An episode runs ``env.reset(seed=base_seed + trial)`` and the policy until
+END or the step budget.  Task Progress of an episode is its progress when it
+ends; success means the goal holds then.  Re-running with the same seeds
+gives the same numbers.  Finished episodes are appended to
+``episodes.partial.jsonl`` as they come, so an interrupted run resumes where
+it stopped (``resume=True``, the default).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from gsr_sym._io import write_atomic
+from gsr_sym.bench.generate import CELLS, LEVELS, SUITES
+
+_SUITE_TITLE = {"sod": "Task-SOD", "sas": "Task-SAS", "gcg": "Task-GCG"}
+
+
+@dataclass(frozen=True, slots=True)
+class Episode:
+    task: str
+    cell: str
+    trial: int
+    noise: float
+    policy: str
+    progress: float
+    success: bool
+    steps: int
+    ended: bool
+    replans: int | None
+    reports: tuple[dict, ...]
+
+    def key(self) -> tuple[float, str, int]:
+        return (self.noise, self.task, self.trial)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"task": self.task, "cell": self.cell, "trial": self.trial, "noise": self.noise, "policy": self.policy,
+                "progress": self.progress, "success": self.success, "steps": self.steps, "ended": self.ended,
+                "replans": self.replans, "reports": list(self.reports)}
+
+    @staticmethod
+    def from_dict(d: dict[str, Any]) -> "Episode":
+        return Episode(d["task"], d["cell"], d["trial"], d["noise"], d["policy"], d["progress"], d["success"],
+                       d["steps"], d["ended"], d.get("replans"), tuple(d.get("reports", ())))
+
+
+def run_episode(task: str, trial: int, noise: float, policy: str, base_seed: int = 0,
+                max_steps: int | None = None) -> Episode:
+    """One episode of ``policy`` on ``task`` (a frozen task id)."""
+    from gsr_sym.bench import make
+    from gsr_sym.bench.policies import make_policy
+
+    env = make(task, noise=noise, max_steps=max_steps)
+    pol = make_policy(policy, seed=base_seed + trial)
+    obs, info = env.reset(seed=base_seed + trial)
+    pol.reset(env.task, obs, info)
+    reports = []
+    ended = False
+    while True:
+        action = pol.act(obs, info)
+        obs, _, terminated, truncated, info = env.step(action)
+        reports.append(info["report"])
+        if terminated or truncated:
+            ended = terminated
+            break
+    return Episode(task, env.task.cell, trial, noise, policy, info["progress"], info["success"], info["steps"],
+                   ended, getattr(pol, "replans", None), tuple(reports))
+
+
+def _work(args: tuple) -> dict:
+    return run_episode(*args).to_dict()
+
+
+def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequence[float] = (0.0,),
+              out: str | Path = "results", workers: int | None = None, base_seed: int = 0,
+              resume: bool = True, progress: bool = True, max_steps: int | None = None) -> dict[str, Any]:
+    """Run every (noise, task, trial) episode and write the results folder; returns the summary."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    partial = out / "episodes.partial.jsonl"
+    done: dict[tuple, Episode] = {}
+    settings = {"policy": policy, "trials": trials, "noise": list(noise), "base_seed": base_seed,
+                "tasks": len(tasks), "max_steps": max_steps}
+    settings_path = out / "settings.json"
+    if resume and partial.is_file() and settings_path.is_file() and json.loads(settings_path.read_text()) == settings:
+        for line in partial.read_text(encoding="utf-8").splitlines():
+            try:
+                ep = Episode.from_dict(json.loads(line))
+            except (json.JSONDecodeError, KeyError):
+                continue  # a line cut by an interrupt
+            done[ep.key()] = ep
+    else:
+        partial.write_text("")
+    write_atomic(settings_path, json.dumps(settings, indent=1) + "\n")
+    todo = [(t, k, r, policy, base_seed, max_steps) for r in noise for t in tasks for k in range(trials)
+            if (r, t, k) not in done]
+    workers = workers or min(len(todo) or 1, os.cpu_count() or 1)
+    bar = _Progress(len(todo) + len(done), len(done), enabled=progress, label=policy)
+    with open(partial, "a", encoding="utf-8") as log:
+        if workers <= 1:
+            for args in todo:
+                ep = Episode.from_dict(_work(args))
+                done[ep.key()] = ep
+                log.write(json.dumps(ep.to_dict()) + "\n")
+                log.flush()
+                bar.advance()
+        else:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = [pool.submit(_work, a) for a in todo]
+                try:
+                    for f in as_completed(futures):
+                        ep = Episode.from_dict(f.result())
+                        done[ep.key()] = ep
+                        log.write(json.dumps(ep.to_dict()) + "\n")
+                        log.flush()
+                        bar.advance()
+                except KeyboardInterrupt:
+                    for f in futures:
+                        f.cancel()
+                    raise
+    bar.close()
+    episodes = [done[k] for k in sorted(done)]
+    write_atomic(out / "episodes.jsonl", "".join(json.dumps(e.to_dict()) + "\n" for e in episodes))
+    summary = summarize(episodes, settings)
+    write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
+    write_atomic(out / "table.md", markdown_tables(summary))
+    try:
+        bar_chart(summary, out / "tp.png")
+    except ImportError:
+        pass
+    return summary
+
+
+def summarize(episodes: Sequence[Episode], settings: dict[str, Any]) -> dict[str, Any]:
+    cells: dict[str, dict[str, Any]] = {}
+    for noise in sorted({e.noise for e in episodes}):
+        for cell in CELLS:
+            eps = [e for e in episodes if e.cell == cell and e.noise == noise]
+            if not eps:
+                continue
+            cells[f"{cell}@{noise:g}"] = {
+                "cell": cell, "noise": noise, "episodes": len(eps),
+                "tp": round(statistics.fmean(e.progress for e in eps), 6),
+                "success_rate": round(statistics.fmean(1.0 if e.success else 0.0 for e in eps), 6),
+                "mean_steps": round(statistics.fmean(e.steps for e in eps), 6),
+            }
+    return {"settings": settings, "cells": cells}
+
+
+def markdown_tables(summary: dict[str, Any]) -> str:
+    s = summary["settings"]
+    cells = summary["cells"]
+    noises = sorted({c["noise"] for c in cells.values()})
+    lines = [f"# GSR-Bench: {s['policy']}", "",
+             f"{s['tasks']} tasks × {s['trials']} trial(s), base seed {s['base_seed']}.", ""]
+    for noise in noises:
+        lines += [f"## Noise {noise:g}", "", "| suite | level | TP | success | mean steps | episodes |",
+                  "|---|---|---:|---:|---:|---:|"]
+        for cell in CELLS:
+            c = cells.get(f"{cell}@{noise:g}")
+            if c:
+                suite, level = cell.split("-", 1)
+                lines.append(f"| {suite.upper()} | {level} | {c['tp']:.3f} | {c['success_rate']:.3f} | "
+                             f"{c['mean_steps']:.1f} | {c['episodes']} |")
+        lines.append("")
+    if len(noises) > 1:
+        lines += ["## Robustness to perceptual noise (TP)", "", "| task type | noise | level 1 | level 2 | level 3 |",
+                  "|---|---:|---:|---:|---:|"]
+        for suite in SUITES:
+            for noise in noises:
+                vals = [cells.get(f"{suite}-{lvl}@{noise:g}") for lvl in LEVELS[suite]]
+                if any(vals):
+                    row = " | ".join(f"{v['tp']:.3f}" if v else "–" for v in vals)
+                    lines.append(f"| {_SUITE_TITLE[suite]} | {noise:.0%} | {row} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def bar_chart(summary: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = summary["cells"]
+    noise = min(c["noise"] for c in cells.values())
+    fig, ax = plt.subplots(figsize=(7, 3.2), dpi=120)
+    width = 0.26
+    for k in range(3):
+        xs, ys = [], []
+        for i, suite in enumerate(SUITES):
+            c = cells.get(f"{suite}-{LEVELS[suite][k]}@{noise:g}")
+            xs.append(i + (k - 1) * width)
+            ys.append(c["tp"] if c else 0.0)
+        ax.bar(xs, ys, width, label=("easy/simple", "general", "complex")[k])
+    ax.set_xticks(range(3), [_SUITE_TITLE[s] for s in SUITES])
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("Task Progress")
+    ax.set_title(f"GSR-Bench — {summary['settings']['policy']} (noise {noise:g})")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})
+    plt.close(fig)
+
+
+class _Progress:
+    """A rich progress bar when the terminal has one (and rich is installed), else silence."""
+
+    def __init__(self, total: int, completed: int, *, enabled: bool, label: str) -> None:
+        self._bar = None
+        if not enabled:
+            return
+        try:
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+        except ImportError:
+            return
+        self._bar = Progress("[bold]{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                             TimeRemainingColumn(), transient=False)
+        self._bar.start()
+        self._task = self._bar.add_task(label, total=total, completed=completed)
+
+    def advance(self) -> None:
+        if self._bar is not None:
+            self._bar.advance(self._task)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
