@@ -94,7 +94,7 @@
   ;; stack on a box: its lid must be closed
   (:action place-on-box
     :parameters (?o - movable ?s - box)
-    :precondition (and (holding ?o) (clear ?s) (closed ?s))
+    :precondition (and (holding ?o) (clear ?s) (closed ?s) (uncontained ?s))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
 
   (:action place-inside

@@ -57,6 +57,10 @@ _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
         ("turn_on", rf"(?:turn|switch)\s+on\s+{_OBJ}"),
         ("turn_off", rf"(?:turn|switch)\s+off\s+{_OBJ}"),
     ))
+#: The same verbs with a several-word object (the paper's "pick yellow chair"), to diagnose it.
+_LOOSE: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
+    (verb, re.compile(p.pattern.replace(r"(?P<obj>\S+)", r"(?P<obj>\S+(?:\s+\S+)+)"), re.IGNORECASE))
+    for verb, p in _PATTERNS if verb != "end")
 _VERB_WORDS = re.compile(r"^(?:pick|grasp|grab|place|put|open|close|turn|switch|end|task|done|move|push|pull|"
                          r"pour|wipe|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
 _MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:[ \t]*", re.IGNORECASE)
@@ -87,6 +91,9 @@ class Command:
     def __str__(self) -> str:
         if self.verb == "end":
             return "END"
+        if self.held is not None:  # place X on Y / place X inside Y
+            word = "on" if self.verb == "place_on" else "inside"
+            return f"place {self.held} {word} {' '.join(self.args)}"
         return f"{VERB_TEXT[self.verb]} {' '.join(self.args)}"
 
     def to_dict(self) -> dict[str, Any]:
@@ -165,6 +172,9 @@ def parse_command(text: str, ids: Collection[str] | None = None) -> Parsed:
         return _parse_pddl(raw, text, ids)
     cmd = _match(text)
     if cmd is None:
+        loose = _loose(raw, text, ids)
+        if loose is not None:
+            return loose
         words = text.split()
         if _VERB_WORDS.match(text) and len(words) == 1:
             verb = _match(words[0] + " x")
@@ -183,6 +193,24 @@ def parse_command(text: str, ids: Collection[str] | None = None) -> Parsed:
                           else "END takes no object", count=0)
         return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read an action in {text!r}", count=0)
     return _check_ids(raw, cmd, ids)
+
+
+def _loose(raw: str, text: str, ids: Collection[str] | None) -> Parsed | None:
+    """A command whose object is several words: an id written with spaces is a hallucination
+    (with the id as suggestion); several real ids are a wrong arity."""
+    for verb, pat in _LOOSE:
+        m = pat.match(text)
+        if m is None:
+            continue
+        words = m.group("obj").split()
+        if ids is None or all(w in ids for w in words):
+            return Parsed(ParseStatus.ARITY, raw, message=f"'{VERB_TEXT[verb]}' takes one object id, "
+                          f"got {len(words)} words ({' '.join(words)})", count=1)
+        joined = "_".join(words)
+        hint = joined if joined in ids else closest(joined, ids)
+        msg = f"'{' '.join(words)}' is not an object of the scene graph" + (f" (did you mean '{hint}'?)" if hint else "")
+        return Parsed(ParseStatus.HALLUCINATION, raw, Command(verb, (joined,)), msg, hint)
+    return None
 
 
 def _check_ids(raw: str, cmd: Command | PDDLCall, ids: Collection[str] | None) -> Parsed:
@@ -234,18 +262,32 @@ def parse_reply(reply: str | Mapping[str, Any], ids: Collection[str] | None = No
     """
     if isinstance(reply, Mapping):
         return parse_structured(reply, ids)
+    markers = list(_MARKER.finditer(reply))
+    if len(markers) > 1:  # several "Action:" lines: each one is an action
+        segments = [reply[a.end():b.start()] for a, b in zip(markers, markers[1:])] + [reply[markers[-1].end():]]
+        attempts = [p for p in (parse_command(x.strip().splitlines()[0] if x.strip() else "", ids) for x in segments)
+                    if p.command is not None or p.status in (ParseStatus.ARITY, ParseStatus.HALLUCINATION)]
+        if len(attempts) > 1:
+            return _multi(reply, attempts)
     part = extract(reply)
     pieces = [p for p in _SPLIT.split(part) if p and p.strip()]
     if len(pieces) > 1:
-        parsed = [parse_command(p, ids) for p in pieces]
-        found = [p for p in parsed if p.command is not None]
-        if len(found) > 1:
-            return Parsed(ParseStatus.MULTI_ACTION, reply, found[0].command,
-                          f"{len(found)} actions in one reply ({'; '.join(str(p.command) for p in found)}); "
-                          "give exactly one", count=len(found))
-        if len(found) == 1 and all(p.status is ParseStatus.UNPARSEABLE for p in parsed if p is not found[0]):
+        parsed = [(piece, parse_command(piece, ids)) for piece in pieces]
+        # every piece that starts like an action counts, executable or not ("Pick A, then Place B")
+        attempts = [p for piece, p in parsed if p.command is not None or _VERB_WORDS.match(_clean(piece))]
+        if len(attempts) > 1:
+            return _multi(reply, attempts)
+        found = [p for _, p in parsed if p.command is not None]
+        if len(found) == 1 and all(p.status is ParseStatus.UNPARSEABLE for _, p in parsed if p is not found[0]):
             return found[0]
     return parse_command(part, ids)
+
+
+def _multi(reply: str, attempts: list[Parsed]) -> Parsed:
+    first = next((p.command for p in attempts if p.command is not None), None)
+    shown = "; ".join(str(p.command) if p.command is not None else _clean(p.text) for p in attempts)
+    return Parsed(ParseStatus.MULTI_ACTION, reply, first,
+                  f"{len(attempts)} actions in one reply ({shown}); give exactly one", count=len(attempts))
 
 
 def render(cmd: Command) -> str:

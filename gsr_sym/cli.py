@@ -22,6 +22,16 @@ from gsr_sym.errors import GsrError
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPT = 0, 1, 2, 3, 130
 
 
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gsr-sym", description="Symbolic verification of scene-graph plans.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -30,7 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     v.add_argument("plan", help="a plan.json file (see docs/plan-file.md)")
     v.add_argument("--json", action="store_true", help="print the machine-readable report")
     v.add_argument("--mode", choices=("continue", "stop"), help="override the file's mode")
-    v.add_argument("--max-steps", type=int, default=100_000, help="refuse longer plans (default 100000)")
+    v.add_argument("--max-steps", type=_positive, default=100_000, help="refuse longer plans (default 100000)")
     v.add_argument("-q", "--quiet", action="store_true", help="print only the result line")
 
     c = sub.add_parser("compile", help="print the PDDL problem of a scene graph")
@@ -80,7 +90,10 @@ def _compile(args: argparse.Namespace) -> int:
     if args.out:
         from gsr_sym._io import write_atomic
 
-        write_atomic(args.out, text)
+        try:
+            write_atomic(args.out, text)
+        except OSError as exc:
+            raise GsrError(f"cannot write: {exc.strerror or exc}", where=args.out) from None
     else:
         sys.stdout.write(text)
     return EXIT_OK
@@ -95,20 +108,10 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     from gsr_sym.compile import compile_graph
-    from gsr_sym.errors import SceneGraphError
-    from gsr_sym.scene_graph import clean
+    from gsr_sym.scene_graph import clean, read_json
 
-    try:
-        data = json.loads(Path(args.scene).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise SceneGraphError(f"cannot read: {exc.strerror}", where=args.scene) from None
-    except json.JSONDecodeError as exc:
-        raise SceneGraphError(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})",
-                              where=args.scene) from None
-    graph, rep = clean(data, source=args.scene)
+    graph, rep = clean(read_json(args.scene), source=args.scene)
     compile_graph(graph, args.domain)
     for label, items in (("flipped to the canonical direction", rep.flipped), ("duplicate edges", rep.duplicates),
                          ("edges naming undeclared nodes (dropped)", rep.dangling),

@@ -81,8 +81,9 @@ class Problem:
 
         if goal is None:
             return replace(self, goal_formula=None, goal=None, instruction=instruction)
-        formula = parse_formula(_rename(goal, self.ids) if isinstance(goal, SExpr) else _rename_text(goal, self.ids),
-                                self.domain, self.objects)
+        renamed = (_rename(goal, self.ids, self.domain) if isinstance(goal, SExpr)
+                   else _rename_text(goal, self.ids, self.domain))
+        formula = parse_formula(renamed, self.domain, self.objects)
         return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static, self.init),
                        instruction=instruction if instruction is not None else self.instruction)
 
@@ -153,20 +154,26 @@ class Problem:
         return scene_graph(nodes, edges, holding, meta=self.graph.meta)
 
 
-def _rename(e: SExpr | str, ids: Mapping[str, str]) -> SExpr | str:
-    """Map node ids to PDDL names in the argument positions of atoms."""
+def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None) -> SExpr | str:
+    """Map node ids to PDDL names in the argument positions of atoms (not where a colour goes)."""
     if not isinstance(e, SExpr) or not e.items:
         return e
     head = e.items[0]
     if head in ("and", "or", "not", "imply", "initially"):
-        return SExpr((head, *(_rename(x, ids) for x in e.items[1:])), e.line)
+        return SExpr((head, *(_rename(x, ids, domain) for x in e.items[1:])), e.line)
     if head in ("forall", "exists") and len(e.items) == 3:
-        return SExpr((head, e.items[1], _rename(e.items[2], ids)), e.line)
+        return SExpr((head, e.items[1], _rename(e.items[2], ids, domain)), e.line)
     low = {k.lower(): v for k, v in ids.items()}
-    return SExpr((head, *(low.get(x, x) if isinstance(x, str) else x for x in e.items[1:])), e.line)
+    pred = domain.predicates.get(head) if domain is not None and isinstance(head, str) else None
+    types = [t for _, t in pred.params] if pred is not None else []
+    args = []
+    for i, x in enumerate(e.items[1:]):
+        keep = not isinstance(x, str) or (i < len(types) and types[i] == "color")
+        args.append(x if keep else low.get(x, x))
+    return SExpr((head, *args), e.line)
 
 
-def _rename_text(text: str, ids: Mapping[str, str]) -> SExpr | str:
+def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None) -> SExpr | str:
     from gsr_sym.pddl.sexpr import parse_sexprs
     from gsr_sym.errors import PDDLError
 
@@ -176,7 +183,7 @@ def _rename_text(text: str, ids: Mapping[str, str]) -> SExpr | str:
         raise GoalError(exc.message, where=exc.where) from None
     if len(parsed) != 1 or not isinstance(parsed[0], SExpr):
         raise GoalError("a goal is one formula in parentheses, e.g. (and (inside a b) …)", where="goal")
-    return _rename(parsed[0], ids)
+    return _rename(parsed[0], ids, domain)
 
 
 def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]) -> dict[str, str]:
@@ -189,8 +196,10 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]) -> dic
         if name in reserved:
             name += "_obj"
         if name in taken:
+            why = "PDDL ignores case" if taken[name].lower() == n.id.lower() else \
+                "a name that clashes with the domain gets the suffix _obj"
             raise CompileError(f"ids '{taken[name]}' and '{n.id}' are the same PDDL name '{name}' "
-                               "(PDDL ignores case); rename one", where=f"node '{n.id}'")
+                               f"({why}); rename one", where=f"node '{n.id}'")
         taken[name] = n.id
         ids[n.id] = name
     return ids
@@ -301,7 +310,10 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
         pddl_name = "task"
     home = {ids[e.source]: (e.relation, ids[e.source], ids[e.target]) for e in graph.edges
             if e.relation in SG_RELATIONS}
-    problem = Problem(pddl_name, bundle, graph, objects, frozenset(static | fluent), frozenset(static), names, ids,
+    init = frozenset(static | fluent)
+    # what no action changes is static, also full/empty/folded/unfolded (states no meta-skill touches)
+    static_facts = frozenset(a for a in init if a[0] in domain.static_predicates)
+    problem = Problem(pddl_name, bundle, graph, objects, init, static_facts, names, ids,
                       instruction=instruction, _home={x: home.get(x) for x in objects})
     return problem.with_goal(goal, instruction) if goal is not None else problem
 

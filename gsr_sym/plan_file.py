@@ -71,7 +71,10 @@ def plan_from_dict(data: Any, *, base: Path | None = None, source: str = "plan",
     domain = data.get("domain", "gsr")
     if not isinstance(domain, str):
         raise PlanFormatError("'domain' must be a domain name or a path", where=_where(source, "domain"))
-    bundle = resolve_domain(domain, base=base)
+    try:
+        bundle = resolve_domain(domain, base=base)
+    except GsrError as exc:
+        raise type(exc)(exc.message, where=_where(source, "domain") + (f" ({exc.where})" if exc.where else "")) from None
     scene = data["scene"]
     if isinstance(scene, str):
         path = Path(scene)

@@ -52,7 +52,7 @@ def format_report(report: PlanReport, *, name: str | None = None, color: bool = 
                      f"{s.progress:>8.2f}  {detail}")
         for u in s.unmet:
             lines.append(f"{'':>5}{_paint('unmet', 'dim', color)} {u.atom}: {u.sentence} [{u.kind.value}]")
-        if s.suggestion:
+        if s.suggestion and f"'{s.suggestion}'" not in s.message:
             lines.append(f"{'':>5}{_paint('hint', 'dim', color)} did you mean '{s.suggestion}'?")
     verdict = "VALID" if report.valid else f"INVALID (first failure at step {report.first_failure})"
     goal = {True: "goal satisfied", False: "goal not satisfied", None: "no goal"}[report.goal_satisfied]

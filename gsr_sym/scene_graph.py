@@ -427,12 +427,12 @@ def from_dict(data: Any, *, source: str = "scene graph") -> SceneGraph:
         raise SceneGraphError(exc.message, where=source) from None
 
 
-def load(path: str | Path) -> SceneGraph:
-    """Read a scene-graph JSON file.
+def read_json(path: str | Path) -> Any:
+    """The JSON value of a file.
 
     Raises:
-        SceneGraphError: for an unreadable file, bad JSON (with line and column)
-            or any problem :func:`from_dict` finds.
+        SceneGraphError: for an unreadable or non-UTF-8 file, or bad JSON (with
+            line and column, or 'nested too deeply').
     """
     p = Path(path)
     try:
@@ -440,11 +440,22 @@ def load(path: str | Path) -> SceneGraph:
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneGraphError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", where=str(p)) from None
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except json.JSONDecodeError as exc:
         raise SceneGraphError(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})",
                               where=str(p)) from None
-    return from_dict(data, source=str(p))
+    except RecursionError:
+        raise SceneGraphError("invalid JSON: nested too deeply", where=str(p)) from None
+
+
+def load(path: str | Path) -> SceneGraph:
+    """Read a scene-graph JSON file.
+
+    Raises:
+        SceneGraphError: for an unreadable file, bad JSON (with line and column)
+            or any problem :func:`from_dict` finds.
+    """
+    return from_dict(read_json(path), source=str(Path(path)))
 
 
 # -- cleaning (the paper's structural normalisation) ---------------------------------
@@ -472,10 +483,13 @@ def clean(data: Mapping[str, Any], *, source: str = "scene graph") -> tuple[Scen
     """
     if not isinstance(data, Mapping) or not isinstance(data.get("nodes"), list):
         raise SceneGraphError("expected an object with a 'nodes' list", where=source)
-    ids = {n.get("id") for n in data["nodes"] if isinstance(n, dict)}
+    ids = {n.get("id") for n in data["nodes"] if isinstance(n, dict) and isinstance(n.get("id"), str)}
+    raw_edges = data.get("edges", []) or []
+    if not isinstance(raw_edges, list):
+        raise SceneGraphError("'edges' must be a list", where=source)
     flipped, dups, dangling, kept = [], [], [], []
     seen: set[Edge] = set()
-    for i, raw in enumerate(data.get("edges", []) or []):
+    for i, raw in enumerate(raw_edges):
         e = _edge_from_json(raw, f"{source}: edges[{i}]")
         if e.source == ROBOT:
             kept.append(raw)

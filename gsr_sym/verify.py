@@ -224,8 +224,8 @@ class Verifier:
             if not a.startswith("?") and not d.is_subtype(self._types.get(a, "object"), t):
                 typ = self._types.get(a, "object")
                 kind = next((k for k in d.ancestors(typ)[1:] if k not in ("physical", "object")), typ)
-                return Grounded(schema, args, pre, add, delete, f"{self._word(a)} is a {typ} ({kind}); "
-                                f"{name} needs a {t} object there")
+                return Grounded(schema, args, pre, add, delete, f"{self._word(a)} is {_a(typ)} ({kind}); "
+                                f"{name} needs {_a(t)} object there")
         return Grounded(schema, args, pre, add, delete)
 
     def _word(self, name: str) -> str:
@@ -260,7 +260,9 @@ class Verifier:
                 return self._grounded("pick-out", (x, loc[2]))
             return self._grounded("pick", (x, loc[2] if loc else "?s"))
         if verb in ("place_on", "place_inside"):
-            o = self._held(state) or "?o"
+            # "place X on Y" names the object to place: the action is about X even when
+            # the gripper holds something else (step() then reports (holding x) unmet)
+            o = (self._ids.get(cmd.held) if cmd.held is not None else None) or self._held(state) or "?o"
             if verb == "place_inside":
                 return self._grounded("place-inside", (o, x))
             if d.is_subtype(t, "furniture"):
@@ -316,13 +318,13 @@ class Verifier:
             return f"{w(x)} is inside{where}; nothing can be stacked on things inside a container"  # type: ignore[arg-type]
         cat = self._types.get(x or "", "?")
         if p == "support":
-            return f"{w(x)} is a {cat}; nothing can be placed on top of it"  # type: ignore[arg-type]
+            return f"{w(x)} is {_a(cat)}; nothing can be placed on top of it"  # type: ignore[arg-type]
         if p == "container":
-            return f"{w(x)} is a {cat}; nothing can be placed inside it"  # type: ignore[arg-type]
+            return f"{w(x)} is {_a(cat)}; nothing can be placed inside it"  # type: ignore[arg-type]
         if p == "packable":
-            return f"{w(x)} is a {cat}; it does not fit inside a container"  # type: ignore[arg-type]
+            return f"{w(x)} is {_a(cat)}; it does not fit inside a container"  # type: ignore[arg-type]
         if p == "openable":
-            return f"{w(x)} is a {cat}; it cannot be opened or closed"  # type: ignore[arg-type]
+            return f"{w(x)} is {_a(cat)}; it cannot be opened or closed"  # type: ignore[arg-type]
         if p == "guard":
             return f"{w(x)} does not block {w(args[1])}"  # type: ignore[arg-type]
         word = PREDICATE_STATES.get(p)
@@ -388,9 +390,10 @@ class Verifier:
             held = self._held(state)
             if held != self._ids.get(cmd.held):
                 a = ("holding", self._ids[cmd.held])
-                return report(False, ErrorKind.MISSING_STEP if a not in seen else ErrorKind.WRONG_ORDER,
-                              self.explain(a, state, verb), command=command, action=g.text,
-                              unmet=(Unmet(_atom_text(a), self.explain(a, state, verb), ErrorKind.MISSING_STEP),))
+                kind = ErrorKind.MISSING_STEP if a not in seen else ErrorKind.WRONG_ORDER
+                sentence = self.explain(a, state, verb)
+                return report(False, kind, sentence, command=command, action=g.text,
+                              unmet=(Unmet(_atom_text(a), sentence, kind),))
         if g.type_error is not None:
             return report(False, ErrorKind.AFFORDANCE, g.type_error, command=command, action=g.text)
         unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
@@ -434,13 +437,12 @@ class Verifier:
         return report(False, err, msg, command=command, action=g.text, unmet=tuple(unmet))
 
     def parse(self, proposal: str | Mapping[str, Any]) -> Parsed:
-        parsed = parse_reply(proposal, None)
-        cmd = parsed.command
-        if parsed.ok and cmd is not None:
-            pool = self._id_set | self._pddl_set if isinstance(cmd, PDDLCall) else self._id_set
+        """Read a proposal against this scene's ids (a ground PDDL action may use PDDL names)."""
+        parsed = parse_reply(proposal, self._id_set)
+        if parsed.status is ParseStatus.HALLUCINATION and isinstance(parsed.command, PDDLCall):
             from gsr_sym.actions import _check_ids
 
-            parsed = _check_ids(parsed.text, cmd, pool)
+            parsed = _check_ids(parsed.text, parsed.command, self._id_set | self._pddl_set)
         return parsed
 
     def _delta(self, before: State, after: State, add: frozenset[Atom], removed: frozenset[Atom]) -> Delta:
@@ -514,6 +516,10 @@ class Verifier:
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
         return PlanReport(self.problem, tuple(steps), state, mode, init_prog, ended)
+
+
+def _a(noun: str) -> str:
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 
 
 def _ratio(st: tuple[int, int]) -> float:

@@ -54,6 +54,7 @@ def scene_dicts(draw, *, explicit_states: bool | None = None, max_items: int = 6
     nodes: list[dict[str, Any]] = []
     edges: list[list[str]] = []
     used_lower: set[str] = set()
+    cats: dict[str, str] = {}
     counter = [0]
     capitalise = draw(st.booleans()) and draw(st.booleans())  # ids are case-sensitive; PDDL lowercases them
     bare_ok = draw(st.booleans())  # allow ids equal to a domain type ("table", "box") -> PDDL '<id>_obj'
@@ -91,6 +92,7 @@ def scene_dicts(draw, *, explicit_states: bool | None = None, max_items: int = 6
         if parts:
             d["parts"] = list(parts)
         nodes.append(d)
+        cats[nid] = cat
         return nid
 
     surfaces: list[str] = []      # furniture: unlimited room on top
@@ -128,14 +130,11 @@ def scene_dicts(draw, *, explicit_states: bool | None = None, max_items: int = 6
         st_ = state(("open", "closed"))
         b = add_node("box", states=st_)
         closed = st_ != ["open"]
-        if stackable and [x for x in stackable if x.startswith(("box", "Box")) or "_box" in x] and draw(st.booleans()):
-            boxes = [x for x in stackable if _is_box(nodes, x)]
-            if boxes:
-                under = draw(st.sampled_from(boxes))
-                stackable.remove(under)
-                edges.append([b, "ontop", under])
-            else:
-                edges.append([b, "ontop", draw(st.sampled_from(surfaces))])
+        boxes = [x for x in stackable if cats[x] == "box"]
+        if boxes and draw(st.booleans()):
+            under = draw(st.sampled_from(boxes))
+            stackable.remove(under)
+            edges.append([b, "ontop", under])
         else:
             edges.append([b, "ontop", draw(st.sampled_from(surfaces))])
         located.append(b)
@@ -189,10 +188,6 @@ def scene_dicts(draw, *, explicit_states: bool | None = None, max_items: int = 6
 
     edges = draw(st.permutations(edges))
     return {"nodes": nodes, "edges": [list(e) for e in edges], "robot": {"holding": holding}}
-
-
-def _is_box(nodes: list[dict[str, Any]], nid: str) -> bool:
-    return any(n["id"] == nid and n["category"] == "box" for n in nodes)
 
 
 def scene_graphs(**kw):

@@ -191,3 +191,32 @@ def test_assignment_goal_with_distinct_drawers(box_scene):
     p = compile_graph(box_scene, goal=goal)
     r = run(p, ["pick red_cube_1", "place inside d_top", "pick mug_1", "place inside d_top"])
     assert r.steps[1].progress == 0.5 and r.steps[3].progress == 0.5 and not r.goal_satisfied
+
+
+def test_states_no_action_changes_are_read_from_the_scene():
+    from conftest import make_graph
+
+    g = make_graph([("table", "table"), ("mug_1", "mug", {}, ["full"]), ("orange", "fruit", {"color": "orange"})],
+                   [("mug_1", "ontop", "table"), ("orange", "ontop", "table")])
+    assert Verifier(compile_graph(g, goal="(full mug_1)")).verify(["END"]).success
+    assert not Verifier(compile_graph(g, goal="(empty mug_1)")).verify([]).goal_satisfied
+    # a node called like a colour does not hide the colour in goals
+    p = compile_graph(g, goal="(forall (?x - fruit) (imply (has-color ?x orange) (ontop ?x table)))")
+    assert Verifier(p).verify([]).goal_satisfied
+
+
+def test_nothing_stacks_on_a_box_inside_a_container():
+    from conftest import make_graph
+
+    g = make_graph([("table", "table"), ("fridge_1", "fridge", {}, ["open"]), ("box_1", "box", {}, ["closed"]),
+                    ("cube_1", "cube")],
+                   [("fridge_1", "ontop", "table"), ("box_1", "inside", "fridge_1"), ("cube_1", "ontop", "table")])
+    s = Verifier(compile_graph(g)).verify(["pick cube_1", "place on box_1"]).steps[-1]
+    assert not s.valid and s.unmet[0].atom == "(uncontained box_1)"
+
+
+def test_paper_style_replies(box_problem):
+    v = Verifier(box_problem)
+    assert v.parse("Pick A, then Place B").status.value == "multi_action"
+    p = v.parse("LLM: pick red cube 1")
+    assert p.status.value == "hallucination" and p.suggestion == "red_cube_1"
