@@ -262,6 +262,9 @@ def parse_reply(reply: str | Mapping[str, Any], ids: Collection[str] | None = No
     """
     if isinstance(reply, Mapping):
         return parse_structured(reply, ids)
+    fast = _fast(reply)
+    if fast is not None:
+        return _check_ids(reply, fast, ids)
     markers = list(_MARKER.finditer(reply))
     if len(markers) > 1:  # several "Action:" lines: each one is an action
         segments = [reply[a.end():b.start()] for a, b in zip(markers, markers[1:])] + [reply[markers[-1].end():]]
@@ -281,6 +284,33 @@ def parse_reply(reply: str | Mapping[str, Any], ids: Collection[str] | None = No
         if len(found) == 1 and all(p.status is ParseStatus.UNPARSEABLE for _, p in parsed if p is not found[0]):
             return found[0]
     return parse_command(part, ids)
+
+
+_FAST_ONE = {"pick": "pick", "open": "open", "close": "close"}
+_FAST_TWO = {("place", "on"): "place_on", ("put", "on"): "place_on", ("place", "onto"): "place_on",
+             ("put", "onto"): "place_on", ("place", "inside"): "place_inside", ("put", "inside"): "place_inside",
+             ("place", "in"): "place_inside", ("put", "in"): "place_inside", ("place", "into"): "place_inside",
+             ("put", "into"): "place_inside", ("turn", "on"): "turn_on", ("turn", "off"): "turn_off",
+             ("switch", "on"): "turn_on", ("switch", "off"): "turn_off"}
+_PLAIN_ID = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
+
+
+def _fast(text: str) -> Command | None:
+    """The canonical forms (what planners and most plans write) without the general machinery;
+    None sends the text down the full path, which gives the same answer."""
+    words = text.split()
+    n = len(words)
+    if n == 2:
+        verb = _FAST_ONE.get(words[0])
+        if verb is not None and _PLAIN_ID.match(words[1]) and words[1].lower() != "the":
+            return Command(verb, (words[1],))
+    elif n == 3:
+        verb = _FAST_TWO.get((words[0], words[1]))
+        if verb is not None and _PLAIN_ID.match(words[2]) and words[2].lower() != "the":
+            return Command(verb, (words[2],))
+    elif n == 1 and words[0] in ("END", "end", "End"):
+        return Command("end")
+    return None
 
 
 def _multi(reply: str, attempts: list[Parsed]) -> Parsed:

@@ -59,6 +59,44 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("scene")
     k.add_argument("--domain", default="gsr", help="also compile it against this domain (default gsr)")
 
+    pl = sub.add_parser("plan", help="plan with a classical planner; prints a plan.json that verify accepts")
+    pl.add_argument("scene", help="a scene-graph JSON file")
+    pl.add_argument("--goal", required=True, help="a PDDL goal formula over the graph's ids")
+    pl.add_argument("--instruction", help="the goal in words")
+    pl.add_argument("--planner", default="fast-downward",
+                    help="fast-downward (default), fast-downward-opt, pyperplan or pyperplan-opt")
+    pl.add_argument("--domain", default="gsr")
+    pl.add_argument("--timeout", type=float, default=60.0, help="seconds (Fast Downward only)")
+    pl.add_argument("--commands", action="store_true", help="print only the commands, one per line")
+    pl.add_argument("-o", "--out", help="write the plan.json here")
+
+    b = sub.add_parser("bench", help="run a policy on GSR-Bench and write a results folder")
+    b.add_argument("--policy", default="planner:fast-downward",
+                   help="planner:<engine>, random or replay:<file> (default planner:fast-downward)")
+    b.add_argument("--suite", default="all", help="sod, sas, gcg or all (default)")
+    b.add_argument("--level", default="all", help="a level of the suite(s) or all (default)")
+    b.add_argument("--task", action="append", help="only this task id (repeatable)")
+    b.add_argument("--trials", type=_positive, default=1)
+    b.add_argument("--noise", default="0", help="observation noise rate(s), comma-separated, e.g. 0,0.05,0.1")
+    b.add_argument("--workers", type=_positive, help="worker processes (default: the CPU count)")
+    b.add_argument("--seed", type=int, default=0, help="base seed: trial k resets with seed+k")
+    b.add_argument("--max-steps", type=_positive, help="override the step budget")
+    b.add_argument("--out", default="results/bench", help="results folder (default results/bench)")
+    b.add_argument("--no-resume", action="store_true", help="start over instead of resuming")
+
+    bl = sub.add_parser("baselines", help="run the classical planners on every frozen task")
+    bl.add_argument("--planners", default="fast-downward,fast-downward-opt,pyperplan")
+    bl.add_argument("--suite", default="all")
+    bl.add_argument("--level", default="all")
+    bl.add_argument("--workers", type=_positive, default=2)
+    bl.add_argument("--timeout", type=float, default=30.0, help="seconds per task and planner")
+    bl.add_argument("--out", default="results/baselines.json")
+
+    g = sub.add_parser("generate", help="print a GSR-Bench task's scene graph, or regenerate the frozen benchmark")
+    g.add_argument("--cell", help="e.g. sod-easy")
+    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--freeze", metavar="DIR", help="write all 180 tasks (scenes, PDDL, index) under DIR")
+
     sub.add_parser("schema", help="print the JSON Schema of 'verify --json'")
     sub.add_parser("demo", help="verify the worked examples of problems/examples and print their reports")
     return p
@@ -151,7 +189,108 @@ def _demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"verify": _verify, "compile": _compile, "render": _render, "check": _check, "schema": _schema,
+def _plan(args: argparse.Namespace) -> int:
+    from gsr_sym.compile import compile_graph
+    from gsr_sym.planning import solve
+    from gsr_sym.scene_graph import load
+
+    graph = load(args.scene)
+    problem = compile_graph(graph, args.domain, goal=args.goal, instruction=args.instruction)
+    result = solve(problem, args.planner, timeout=args.timeout)
+    if not result.solved:
+        print(f"error: {args.planner}: no plan ({result.status}{': ' + result.message if result.message else ''})",
+              file=sys.stderr)
+        return EXIT_FAIL
+    if args.commands:
+        text = "".join(c + "\n" for c in (*result.commands, "END"))
+    else:
+        doc = {"name": "plan", "description": f"{args.planner}: {result.length} steps in {result.seconds:.2f} s",
+               "domain": args.domain, "scene": graph.to_dict(),
+               "goal": {"instruction": args.instruction, "pddl": args.goal} if args.instruction else args.goal,
+               "plan": [*result.commands, "END"]}
+        text = json.dumps(doc, indent=2) + "\n"
+    if args.out:
+        from gsr_sym._io import write_atomic
+
+        write_atomic(args.out, text)
+    else:
+        sys.stdout.write(text)
+    return EXIT_OK
+
+
+def _noise_rates(text: str) -> list[float]:
+    from gsr_sym.errors import GsrError
+
+    try:
+        rates = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise GsrError(f"--noise takes rates like 0,0.05,0.1; got {text!r}") from None
+    if not rates or any(not 0.0 <= r <= 1.0 for r in rates):
+        raise GsrError(f"--noise rates must be in [0, 1]; got {text!r}")
+    return rates
+
+
+def _bench(args: argparse.Namespace) -> int:
+    from gsr_sym.bench import task_ids
+    from gsr_sym.bench.generate import parse_task_id
+    from gsr_sym.bench.policies import make_policy
+    from gsr_sym.bench.runner import run_bench
+
+    noise = _noise_rates(args.noise)
+    make_policy(args.policy)  # check the name before starting workers
+    if args.task:
+        for t in args.task:
+            parse_task_id(t)
+        tasks = list(args.task)
+    else:
+        tasks = task_ids(args.suite, args.level)
+    run_bench(args.policy, tasks, trials=args.trials, noise=noise, out=args.out, workers=args.workers,
+              base_seed=args.seed, resume=not args.no_resume, progress=sys.stderr.isatty(),
+              max_steps=args.max_steps)
+    from pathlib import Path
+
+    sys.stdout.write((Path(args.out) / "table.md").read_text(encoding="utf-8"))
+    print(f"results: {args.out}/ (episodes.jsonl, summary.json, table.md, tp.png)")
+    return EXIT_OK
+
+
+def _baselines(args: argparse.Namespace) -> int:
+    from gsr_sym.bench import task_ids
+    from gsr_sym.bench.baselines import markdown, run_baselines
+    from gsr_sym.planning import PLANNERS, PlanningError
+
+    planners = tuple(p.strip() for p in args.planners.split(",") if p.strip())
+    for p in planners:
+        if p not in PLANNERS:
+            from gsr_sym._suggest import did_you_mean
+
+            raise PlanningError(f"unknown planner '{p}'{did_you_mean(p, PLANNERS)}")
+    result = run_baselines(task_ids(args.suite, args.level), planners, workers=args.workers, timeout=args.timeout,
+                           out=args.out, progress=sys.stderr.isatty())
+    sys.stdout.write(markdown(result))
+    print(f"written: {args.out}")
+    return EXIT_OK
+
+
+def _generate(args: argparse.Namespace) -> int:
+    if args.freeze:
+        from gsr_sym.bench.freeze import write_benchmark
+
+        files = write_benchmark(args.freeze)
+        print(f"wrote {len(files)} files under {args.freeze}")
+        return EXIT_OK
+    from gsr_sym.bench.generate import generate
+    from gsr_sym.errors import GsrError
+
+    if not args.cell:
+        raise GsrError("give --cell (e.g. sod-easy) or --freeze DIR")
+    task = generate(args.cell, args.seed)
+    sys.stdout.write(json.dumps({"id": task.id, "instruction": task.instruction, "goal": task.goal,
+                                 "scene": task.graph.to_dict()}, indent=2) + "\n")
+    return EXIT_OK
+
+
+_COMMANDS = {"plan": _plan, "bench": _bench, "baselines": _baselines, "generate": _generate, "verify": _verify, "compile": _compile, "render": _render, "check": _check, "schema": _schema,
              "demo": _demo}
 
 

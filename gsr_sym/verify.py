@@ -32,15 +32,15 @@ at the first failure.
 from __future__ import annotations
 
 import enum
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
 from gsr_sym.compile import PREDICATE_STATES, Problem
 from gsr_sym.delta import Delta, StateChange
 from gsr_sym.pddl.domain import Atom, Schema
-from gsr_sym.pddl.formula import counts, holds
+from gsr_sym.pddl.formula import All, Lit, counts, holds
 from gsr_sym.scene_graph import Edge, SceneGraph
 
 State = frozenset[Atom]
@@ -160,19 +160,71 @@ class Grounded:
     add: frozenset[Atom]
     delete: frozenset[Atom]
     type_error: str | None = None
+    #: some argument is a placeholder (``?o``): the state could not supply it
+    placeholders: bool = field(init=False)
+    #: the ground action as PDDL text, e.g. ``(pick red_cube_1 table_obj)``
+    text: str | None = field(init=False)
 
-    @property
-    def text(self) -> str | None:
-        return None if self.schema is None else f"({' '.join((self.schema.name, *self.args))})"
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "placeholders", any(a.startswith("?") for a in self.args))
+        object.__setattr__(self, "text", None if self.schema is None else
+                           f"({' '.join((self.schema.name, *self.args))})")
 
 
 @dataclass(frozen=True, slots=True)
 class StepResult:
     report: StepReport
     state: State
+    where: "_Where | None" = None
+    added: frozenset[Atom] = frozenset()  # atoms the step made true (for wrong-order bookkeeping)
 
 
 _EMPTY = Delta()
+
+
+class _Where:
+    """Where things are in a state: what the gripper holds and each object's ontop/inside atom.
+
+    Built once from a state (one scan) and kept up to date from each step's
+    add and delete sets, so that grounding never scans the state.
+    """
+
+    __slots__ = ("held", "loc")
+
+    def __init__(self, held: str | None, loc: dict[str, Atom]) -> None:
+        self.held = held
+        self.loc = loc
+
+    @classmethod
+    def of(cls, state: Iterable[Atom]) -> "_Where":
+        held, loc = None, {}
+        for a in state:
+            p = a[0]
+            if p == "ontop" or p == "inside":
+                loc[a[1]] = a
+            elif p == "holding":
+                held = a[1]
+        return cls(held, loc)
+
+    def after(self, add: Iterable[Atom], removed: Iterable[Atom], *, in_place: bool = False) -> "_Where":
+        """The index after a step (a new object unless ``in_place``)."""
+        held, loc = self.held, (self.loc if in_place else dict(self.loc))
+        for a in removed:
+            p = a[0]
+            if p == "holding":
+                held = None
+            elif (p == "ontop" or p == "inside") and loc.get(a[1]) == a:
+                del loc[a[1]]
+        for a in add:
+            p = a[0]
+            if p == "holding":
+                held = a[1]
+            elif p == "ontop" or p == "inside":
+                loc[a[1]] = a
+        if in_place:
+            self.held = held
+            return self
+        return _Where(held, loc)
 
 
 class Verifier:
@@ -201,12 +253,20 @@ class Verifier:
             if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
                 self._guard[a[2]] = a[1]
         self._cache: dict[tuple[str, tuple[str, ...]], tuple[frozenset, frozenset, frozenset]] = {}
+        self._grounded_cache: dict[tuple[str, tuple[str, ...]], Grounded] = {}
+        self._edge_cache: dict[tuple[frozenset, frozenset], tuple] = {}
         self._beside: dict[str, list[Edge]] = {}
         for e in problem.graph.edges:
             if e.relation == "beside":
                 for end in (e.source, e.target):
                     self._beside.setdefault(self._ids[end], []).append(e)
         self.initial: State = problem.init
+        self._goal_literals: tuple[tuple[Atom, bool], ...] | None = None
+        goal = problem.goal
+        if isinstance(goal, Lit):
+            self._goal_literals = ((goal.atom, goal.positive),)
+        elif isinstance(goal, All) and all(isinstance(c, Lit) for c in goal.children):
+            self._goal_literals = tuple((c.atom, c.positive) for c in goal.children)  # type: ignore[union-attr]
 
     # -- grounding ------------------------------------------------------------
     def _sub(self, schema: Schema, args: tuple[str, ...]) -> tuple[frozenset, frozenset, frozenset]:
@@ -217,6 +277,13 @@ class Verifier:
         return hit
 
     def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
+        key = (name, args)
+        hit = self._grounded_cache.get(key)
+        if hit is None:
+            hit = self._grounded_cache[key] = self._ground_new(name, args)
+        return hit
+
+    def _ground_new(self, name: str, args: tuple[str, ...]) -> Grounded:
         schema = self._schemas[name]
         pre, add, delete = self._sub(schema, args)
         d = self.problem.domain
@@ -245,8 +312,9 @@ class Verifier:
                 return a[1]
         return None
 
-    def ground(self, cmd: Command | PDDLCall, state: State) -> Grounded:
+    def ground(self, cmd: Command | PDDLCall, state: State, where: "_Where | None" = None) -> Grounded:
         """Bind a command to a PDDL action in ``state`` (implied arguments filled in)."""
+        where = where or _Where.of(state)
         if isinstance(cmd, PDDLCall):
             args = tuple(self._ids.get(a, a.lower()) for a in cmd.args)
             return self._grounded(cmd.name, args)
@@ -255,14 +323,14 @@ class Verifier:
         d = self.problem.domain
         t = self._types[x]
         if verb == "pick":
-            loc = self._location(state, x)
+            loc = where.loc.get(x)
             if loc is not None and loc[0] == "inside":
                 return self._grounded("pick-out", (x, loc[2]))
             return self._grounded("pick", (x, loc[2] if loc else "?s"))
         if verb in ("place_on", "place_inside"):
             # "place X on Y" names the object to place: the action is about X even when
             # the gripper holds something else (step() then reports (holding x) unmet)
-            o = (self._ids.get(cmd.held) if cmd.held is not None else None) or self._held(state) or "?o"
+            o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
             if verb == "place_inside":
                 return self._grounded("place-inside", (o, x))
             if d.is_subtype(t, "furniture"):
@@ -336,6 +404,19 @@ class Verifier:
         return (f"{self._word(atom[1])} is open and blocks {self._word(target)} below it; "
                 f"close {self._word(atom[1])} first")
 
+    def _score(self, state: State | set[Atom]) -> tuple[float, bool]:
+        """(task progress, goal satisfied) of ``state``."""
+        lits = self._goal_literals
+        if lits is not None:  # a conjunction of literals: count them directly
+            sat = sum(1 for atom, pos in lits if (atom in state) is pos)
+            return (sat / len(lits) if lits else 1.0), sat == len(lits)
+        goal = self.problem.goal
+        if goal is None:
+            return 0.0, False
+        s_, t_ = counts(goal, state)
+        # a goal holds exactly when its best alternative is complete (see pddl.formula)
+        return (s_ / t_ if t_ else 1.0), s_ == t_
+
     # -- one step ---------------------------------------------------------------
     def step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int = 0,
              seen: set[Atom] | frozenset[Atom] = frozenset()) -> StepResult:
@@ -348,20 +429,25 @@ class Verifier:
             seen: every atom that held at an earlier state of the trajectory
                 (for ``wrong_order``); the verifier's :meth:`verify` keeps it.
         """
+        return self._step(state, proposal, index=index, seen=seen, where=None)
+
+    def _step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int,
+              seen: set[Atom] | frozenset[Atom], where: "_Where | None", in_place: bool = False) -> StepResult:
+        """One step; with ``in_place`` (the plan loop), ``state`` is a set and ``where`` an index
+        that are both updated in place instead of copied."""
         parsed = proposal if isinstance(proposal, Parsed) else self.parse(proposal)
         goal = self.problem.goal
         text = parsed.text
+        if where is None:
+            where = _Where.of(state)
 
         def report(valid: bool, err: ErrorKind | None, msg: str, *, command: str | None = None,
                    action: str | None = None, unmet: tuple[Unmet, ...] = (), delta: Delta = _EMPTY,
-                   new: State = state, suggestion: str | None = None) -> StepResult:
-            if goal is None:
-                prog, sat = 0.0, False
-            else:
-                s_, t_ = counts(goal, new)
-                prog, sat = (s_ / t_ if t_ else 1.0), holds(goal, new)
+                   new: State = state, suggestion: str | None = None, after: "_Where | None" = None,
+                   added: frozenset[Atom] = frozenset()) -> StepResult:
+            prog, sat = self._score(new)
             return StepResult(StepReport(index, text, command, action, valid, True, err, msg, unmet, delta, prog, sat,
-                                         suggestion), new)
+                                         suggestion), new, after or where, added)
 
         if not parsed.ok:
             cmd_text = str(parsed.command) if parsed.command is not None else None
@@ -383,11 +469,11 @@ class Verifier:
             if len(cmd.args) != schema.arity:
                 return report(False, ErrorKind.ARITY, f"{cmd.name} takes {schema.arity} argument(s), "
                               f"got {len(cmd.args)}")
-        g = self.ground(cmd, state)
+        g = self.ground(cmd, state, where)
         verb = VERB_TEXT[cmd.verb] if isinstance(cmd, Command) else cmd.name
         command = str(cmd)
         if isinstance(cmd, Command) and cmd.held is not None:
-            held = self._held(state)
+            held = where.held
             if held != self._ids.get(cmd.held):
                 a = ("holding", self._ids[cmd.held])
                 kind = ErrorKind.MISSING_STEP if a not in seen else ErrorKind.WRONG_ORDER
@@ -396,16 +482,25 @@ class Verifier:
                               unmet=(Unmet(_atom_text(a), sentence, kind),))
         if g.type_error is not None:
             return report(False, ErrorKind.AFFORDANCE, g.type_error, command=command, action=g.text)
-        unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
-        if not unmet_atoms:
+        if g.pre <= state and not g.placeholders:
             add = g.add - state
             removed = g.delete & state
-            new = (state - g.delete) | g.add
             if not add and not removed:
                 return report(True, ErrorKind.ADDITIONAL_STEP, "every effect already holds", command=command,
-                              action=g.text, new=new)
-            return report(True, None, "ok", command=command, action=g.text, delta=self._delta(state, new, add, removed),
-                          new=new)
+                              action=g.text)
+            moved = {a[1]: where.loc.get(a[1]) for a in (*add, *removed) if a[0] in ("ontop", "inside")}
+            held_before = where.held
+            after = where.after(add, removed, in_place=in_place)
+            delta = self._delta(add, removed, held_before, moved, after)
+            if in_place:
+                state.difference_update(removed)  # type: ignore[attr-defined]
+                state.update(add)  # type: ignore[attr-defined]
+                new = state
+            else:
+                new = (state - removed) | add
+            return report(True, None, "ok", command=command, action=g.text, new=new, delta=delta, after=after,
+                          added=add)
+        unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
         unmet: list[Unmet] = []
         target = g.args[0] if g.args else ""
         static_unmet = [a for a in unmet_atoms if a[0] in self._statics]
@@ -445,15 +540,30 @@ class Verifier:
             parsed = _check_ids(parsed.text, parsed.command, self._id_set | self._pddl_set)
         return parsed
 
-    def _delta(self, before: State, after: State, add: frozenset[Atom], removed: frozenset[Atom]) -> Delta:
+    def _delta(self, add: frozenset[Atom], removed: frozenset[Atom], held_before: str | None,
+               moved: dict[str, Atom | None], after: _Where) -> Delta:
+        """ΔSG of a step in scene-graph words.  ``moved`` maps each object whose ontop/inside
+        atom changed to where it was before; ``after`` indexes the new state."""
+        key = (add, removed)
+        hit = self._edge_cache.get(key)
+        if hit is None:
+            hit = self._edge_cache[key] = self._edges_and_states(add, removed)
+        added_edges, removed_edges, states = hit
         w = self._word
-        added_edges = sorted(Edge(w(a[1]), a[0], w(a[2])) for a in add if a[0] in ("ontop", "inside"))
-        removed_edges = sorted(Edge(w(a[1]), a[0], w(a[2])) for a in removed if a[0] in ("ontop", "inside"))
-        moved = {a[1] for a in (*add, *removed) if a[0] in ("ontop", "inside")}
         if moved and self._beside:
-            b0, b1 = self._beside_alive(before, moved), self._beside_alive(after, moved)
+            added_edges, removed_edges = list(added_edges), list(removed_edges)
+            b0 = self._beside_alive(moved, lambda y: moved[y] if y in moved else after.loc.get(y))
+            b1 = self._beside_alive(moved, after.loc.get)
             added_edges += sorted(b1 - b0)
             removed_edges += sorted(b0 - b1)
+        hb, ha = held_before, after.held
+        holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
+        return Delta(tuple(added_edges), tuple(removed_edges), states, holding)
+
+    def _edges_and_states(self, add: frozenset[Atom], removed: frozenset[Atom]) -> tuple:
+        w = self._word
+        added_edges = tuple(sorted(Edge(w(a[1]), a[0], w(a[2])) for a in add if a[0] in ("ontop", "inside")))
+        removed_edges = tuple(sorted(Edge(w(a[1]), a[0], w(a[2])) for a in removed if a[0] in ("ontop", "inside")))
         changes: dict[str, tuple[list[str], list[str]]] = {}
         for a in removed:
             word = PREDICATE_STATES.get(a[0])
@@ -464,17 +574,16 @@ class Verifier:
             if word:
                 changes.setdefault(w(a[1]), ([], []))[1].append(word)
         states = tuple(StateChange(n, tuple(sorted(r)), tuple(sorted(ad))) for n, (r, ad) in sorted(changes.items()))
-        hb, ha = self._held(before), self._held(after)
-        holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
-        return Delta(tuple(added_edges), tuple(removed_edges), states, holding)
+        return added_edges, removed_edges, states
 
-    def _beside_alive(self, state: State, moved: set[str]) -> set[Edge]:
+    def _beside_alive(self, moved: Iterable[str], loc: Callable[[str], Atom | None]) -> set[Edge]:
+        """The beside edges of ``moved`` objects whose two ends are where they started."""
         home = self.problem._home
         out = set()
         for x in moved:
             for e in self._beside.get(x, ()):
                 s, t = self._ids[e.source], self._ids[e.target]
-                if self._location(state, s) == home.get(s) and self._location(state, t) == home.get(t):
+                if loc(s) == home.get(s) and loc(t) == home.get(t):
                     out.add(e)
         return out
 
@@ -490,10 +599,11 @@ class Verifier:
         """
         if mode not in ("continue", "stop"):
             raise ValueError(f"mode must be 'continue' or 'stop', got {mode!r}")
-        state = self.initial if state is None else state
+        state = set(self.initial if state is None else state)  # updated in place step by step
         goal = self.problem.goal
         init_prog = 0.0 if goal is None else _ratio(counts(goal, state))
         seen: set[Atom] = set(state)
+        where = _Where.of(state)
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
         ended = False
@@ -505,17 +615,16 @@ class Verifier:
                 msg = "after END: not checked" if halted is ErrorKind.AFTER_END else "not checked (stop mode)"
                 steps.append(StepReport(i, text, None, None, False, False, halted, msg, (), _EMPTY, prog, sat))
                 continue
-            res = self.step(state, item, index=i, seen=seen)
+            res = self._step(state, item, index=i, seen=seen, where=where, in_place=True)
             steps.append(res.report)
-            if res.state is not state:
-                seen |= res.state
-            state = res.state
+            seen.update(res.added)
+            state, where = res.state, res.where or where
             if res.report.command == "END" and res.report.error in (None, ErrorKind.PREMATURE_END):
                 ended = True
                 halted = ErrorKind.AFTER_END
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
-        return PlanReport(self.problem, tuple(steps), state, mode, init_prog, ended)
+        return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
 
 
 def _a(noun: str) -> str:

@@ -43,14 +43,20 @@ def select_cells(suite: str | None = None, level: str | None = None) -> tuple[st
 
 @functools.lru_cache(maxsize=1)
 def optimal_lengths() -> dict[str, int]:
-    """Optimal plan lengths per task id, from ``problems/gsr-bench/baselines.json`` (empty if absent)."""
+    """Optimal plan lengths per task id, from ``problems/gsr-bench/baselines.json`` (empty if absent);
+    where Fast Downward's optimal search timed out, the shortest verified plan any planner found."""
     from gsr_sym.bench.freeze import benchmark_dir
 
     path = benchmark_dir() / "baselines.json"
     if not path.is_file():
         return {}
     data = json.loads(path.read_text(encoding="utf-8"))
-    return {k: v for k, v in data.get("optimal_length", {}).items() if v is not None}
+    best: dict[str, int] = {}
+    for r in data.get("runs", []):  # the shortest verified plan, where the optimal search timed out
+        if r.get("status") == "solved" and r.get("verified") and r.get("length") is not None:
+            best[r["task"]] = min(best.get(r["task"], r["length"]), r["length"])
+    best.update({k: v for k, v in data.get("optimal_length", {}).items() if v is not None})
+    return best
 
 
 def make(task: str, *, noise: float = 0.0, max_steps: int | None = None, render_mode: str | None = None) -> "GSREnv":
