@@ -76,6 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--suite", default="all", help="sod, sas, gcg or all (default)")
     b.add_argument("--level", default="all", help="a level of the suite(s) or all (default)")
     b.add_argument("--task", action="append", help="only this task id (repeatable)")
+    b.add_argument("--seeds", type=_positive, default=20, help="the first N frozen seeds of each cell (default 20)")
     b.add_argument("--trials", type=_positive, default=1)
     b.add_argument("--noise", default="0", help="observation noise rate(s), comma-separated, e.g. 0,0.05,0.1")
     b.add_argument("--workers", type=_positive, help="worker processes (default: the CPU count)")
@@ -243,7 +244,7 @@ def _bench(args: argparse.Namespace) -> int:
             parse_task_id(t)
         tasks = list(args.task)
     else:
-        tasks = task_ids(args.suite, args.level)
+        tasks = task_ids(args.suite, args.level, seeds=min(args.seeds, 20))
     run_bench(args.policy, tasks, trials=args.trials, noise=noise, out=args.out, workers=args.workers,
               base_seed=args.seed, resume=not args.no_resume, progress=sys.stderr.isatty(),
               max_steps=args.max_steps)

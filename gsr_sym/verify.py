@@ -180,6 +180,7 @@ class StepResult:
 
 
 _EMPTY = Delta()
+_PARSE_MEMO = 1 << 16
 
 
 class _Where:
@@ -254,6 +255,7 @@ class Verifier:
                 self._guard[a[2]] = a[1]
         self._cache: dict[tuple[str, tuple[str, ...]], tuple[frozenset, frozenset, frozenset]] = {}
         self._grounded_cache: dict[tuple[str, tuple[str, ...]], Grounded] = {}
+        self._parsed: dict[str, Parsed] = {}
         self._edge_cache: dict[tuple[frozenset, frozenset], tuple] = {}
         self._beside: dict[str, list[Edge]] = {}
         for e in problem.graph.edges:
@@ -498,8 +500,9 @@ class Verifier:
                 new = state
             else:
                 new = (state - removed) | add
-            return report(True, None, "ok", command=command, action=g.text, new=new, delta=delta, after=after,
-                          added=add)
+            prog, sat = self._score(new)
+            return StepResult(StepReport(index, text, command, g.text, True, True, None, "ok", (), delta, prog, sat),
+                              new, after, add)
         unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
         unmet: list[Unmet] = []
         target = g.args[0] if g.args else ""
@@ -532,7 +535,21 @@ class Verifier:
         return report(False, err, msg, command=command, action=g.text, unmet=tuple(unmet))
 
     def parse(self, proposal: str | Mapping[str, Any]) -> Parsed:
-        """Read a proposal against this scene's ids (a ground PDDL action may use PDDL names)."""
+        """Read a proposal against this scene's ids (a ground PDDL action may use PDDL names).
+
+        Text proposals are memoised per verifier: the same commands recur across the plans
+        and completions checked on one problem.
+        """
+        if isinstance(proposal, str):
+            hit = self._parsed.get(proposal)
+            if hit is None:
+                hit = self._parse(proposal)
+                if len(self._parsed) < _PARSE_MEMO:
+                    self._parsed[proposal] = hit
+            return hit
+        return self._parse(proposal)
+
+    def _parse(self, proposal: str | Mapping[str, Any]) -> Parsed:
         parsed = parse_reply(proposal, self._id_set)
         if parsed.status is ParseStatus.HALLUCINATION and isinstance(parsed.command, PDDLCall):
             from gsr_sym.actions import _check_ids

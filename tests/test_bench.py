@@ -249,3 +249,16 @@ def test_cli_bench_rejects_unknown_names(capsys):
     assert main(["bench", "--suite", "sodd"]) == 2
     assert main(["bench", "--noise", "0,2"]) == 2
     assert main(["bench", "--task", "sod-easy"]) == 2
+
+
+def test_replay_policy_runs_a_fixed_plan(tmp_path):
+    from gsr_sym.bench.runner import run_bench
+    from gsr_sym.planning import solve
+
+    plan = list(solve(load_task("sas-general-02").problem()).commands)
+    path = tmp_path / "plans.json"
+    path.write_text(json.dumps({"sas-general-02": plan, "sod-easy-01": ["pick table"]}))
+    s = run_bench(f"replay:{path}", ["sas-general-02", "sod-easy-01"], out=tmp_path / "out", workers=1,
+                  progress=False)
+    assert s["cells"]["sas-general@0"]["tp"] == 1.0 and s["cells"]["sas-general@0"]["mean_steps"] == len(plan) + 1
+    assert s["cells"]["sod-easy@0"]["tp"] == 0.0 and s["cells"]["sod-easy@0"]["mean_steps"] == 2
