@@ -6,7 +6,8 @@ On a random 60-object scene (gsr_sym.random_scenes, fixed seed) with a 50-step
 plan, mostly valid, it times:
 
 * ours, in process: compile_graph, building the Verifier, and
-  ``Verifier.verify`` (median of many runs, the Verifier built once);
+  ``Verifier.verify`` (best of many runs, the Verifier built once, as UP's
+  simulator and validator objects are);
 * unified-planning, in process: ``sequential_plan_validator`` validating the
   plan's valid steps (a failed step changes nothing, so they are themselves an
   executable plan; VAL and UP stop at the first failure, we do not), and
@@ -42,14 +43,18 @@ BAR_CLI_S = 0.5
 
 
 def median_time(fn: Callable[[], object], repeat: int) -> float:
-    """Median wall time of ``fn()`` over ``repeat`` runs, in seconds (after one warm-up run)."""
+    """Best wall time of ``fn()`` over ``repeat`` runs, in seconds (after one warm-up run).
+
+    The minimum, as ``timeit`` recommends: on a shared 2-core machine the other runs
+    measure the neighbours, not the code.  Both sides are timed the same way.
+    """
     fn()
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return min(times)
 
 
 def median_process(cmd: list[str], repeat: int, ok: tuple[int, ...] = (0, 1)) -> float:
@@ -193,7 +198,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # -- report -------------------------------------------------------------------------
     print()
-    print(f"{'measurement':<48} {'median':>11}  note")
+    print(f"{'measurement':<48} {'time':>11}  note (in-process: best of N runs; processes: median)")
     print("-" * 100)
     for name, secs, note in rows:
         print(f"{name:<48} {fmt(secs):>11}  {note}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from gsr_sym.scene_graph import Edge, SceneGraph
 
@@ -19,11 +20,11 @@ class StateChange:
         return f"{self.node}: {before} -> {after}"
 
 
-@dataclass(frozen=True, slots=True)
-class Delta:
+class Delta(NamedTuple):
     """Added and removed edges, changed node states and the gripper change.
 
-    ``added_edges``/``removed_edges`` alone are the paper's ΔSG_edge.
+    ``added_edges``/``removed_edges`` alone are the paper's ΔSG_edge.  (A named tuple: the
+    verifier builds one per step.)
     """
 
     added_edges: tuple[Edge, ...] = ()

@@ -34,7 +34,7 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
 from gsr_sym.compile import PREDICATE_STATES, Problem
@@ -75,9 +75,11 @@ class Unmet:
     kind: ErrorKind
 
 
-@dataclass(frozen=True, slots=True)
-class StepReport:
-    """The verdict on one step.  ``progress``/``satisfied`` are measured after the step."""
+class StepReport(NamedTuple):
+    """The verdict on one step.  ``progress``/``satisfied`` are measured after the step.
+
+    A named tuple rather than a frozen dataclass: one is built per checked step,
+    and a tuple builds several times faster (the verifier's hot path)."""
 
     index: int
     text: str
@@ -171,8 +173,7 @@ class Grounded:
                            f"({' '.join((self.schema.name, *self.args))})")
 
 
-@dataclass(frozen=True, slots=True)
-class StepResult:
+class StepResult(NamedTuple):
     report: StepReport
     state: State
     where: "_Where | None" = None
