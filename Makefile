@@ -24,6 +24,7 @@ test: $(VENV)/.test
 
 bench: $(VENV)/.test
 	$(PY) benchmarks/bench_verify.py
+	$(PY) benchmarks/bench_gsr_bench.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build dist

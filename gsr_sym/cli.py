@@ -98,6 +98,15 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--freeze", metavar="DIR", help="write all 180 tasks (scenes, PDDL, index) under DIR")
 
+    dg = sub.add_parser("datagen", help="generate (or --check) a verifier-labelled training set (sharded JSONL)")
+    dg.add_argument("--samples", type=_positive, help="how many samples the set has (default 20000)")
+    dg.add_argument("--out", help="the output folder (resumes a run that was interrupted)")
+    dg.add_argument("--workers", type=_positive, default=1, help="processes (default 1)")
+    dg.add_argument("--seed", type=int, default=0, help="the dataset seed (default 0)")
+    dg.add_argument("--shard", help="i/n: make only the shards whose index is i modulo n")
+    dg.add_argument("--no-intermediate", action="store_true", help="no plans from intermediate states")
+    dg.add_argument("--check", metavar="DIR", help="re-verify every sample of a generated folder")
+    dg.add_argument("--quiet", action="store_true", help="no progress bar")
     sub.add_parser("schema", help="print the JSON Schema of 'verify --json'")
     sub.add_parser("demo", help="verify the worked examples of problems/examples and print their reports")
     return p
@@ -291,7 +300,52 @@ def _generate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"plan": _plan, "bench": _bench, "baselines": _baselines, "generate": _generate, "verify": _verify, "compile": _compile, "render": _render, "check": _check, "schema": _schema,
+def _datagen(args: argparse.Namespace) -> int:
+    from gsr_sym.errors import GsrError
+
+    if args.check:
+        from gsr_sym.data.check import check_folder
+
+        rep = check_folder(args.check, workers=args.workers)
+        for f in rep.failures:
+            print(f"FAIL {f}")
+        kinds = ", ".join(f"{k} {v}" for k, v in sorted(rep.kinds.items()))
+        print(f"checked {rep.samples} samples ({kinds}): {'OK' if rep.ok else 'FAILED'}")
+        return EXIT_OK if rep.ok else EXIT_FAIL
+    if not args.out:
+        raise GsrError("give --out DIR (or --check DIR)")
+    from gsr_sym.data.shards import DataError, SetPlan, load_plan, run
+
+    shard = None
+    if args.shard:
+        try:
+            i, n = (int(x) for x in args.shard.split("/"))
+            if not 0 <= i < n:
+                raise ValueError
+        except ValueError:
+            raise DataError(f"--shard takes i/n with 0 <= i < n, got {args.shard!r}") from None
+        shard = (i, n)
+    from pathlib import Path
+
+    if args.samples is None and (Path(args.out) / "config.json").is_file():
+        plan = load_plan(args.out)
+    else:
+        plan = SetPlan(samples=args.samples or 20_000, seed=args.seed, intermediate=not args.no_intermediate)
+    import time
+
+    t0 = time.perf_counter()
+    manifest = run(args.out, plan, workers=args.workers, shard=shard, progress=not args.quiet)
+    dt = time.perf_counter() - t0
+    if manifest is None:
+        print(f"shards {args.shard or 'all'} done in {dt:.1f} s; the manifest is written once every shard is")
+        return EXIT_OK
+    kinds = ", ".join(f"{k} {v}" for k, v in manifest["kinds"].items())
+    print(f"{manifest['samples']} samples in {manifest['shards']} shards ({kinds}) in {dt:.1f} s; "
+          f"content hash {manifest['content_hash'][:16]}")
+    return EXIT_OK
+
+
+_COMMANDS = {"plan": _plan, "bench": _bench, "baselines": _baselines, "generate": _generate, "datagen": _datagen, "verify": _verify, "compile": _compile, "render": _render, "check": _check, "schema": _schema,
              "demo": _demo}
 
 

@@ -1,0 +1,72 @@
+"""Re-verify a generated folder: every sample's label is recomputed from its own scene, goal
+and actions by the verifier; ids must be unique and splits must not share a scene; no
+training scene may equal a frozen evaluation scene."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gsr_sym.data.samples import recheck
+from gsr_sym.data.trajectories import content_hash, eval_hashes
+from gsr_sym.scene_graph import from_dict
+
+
+@dataclass
+class CheckReport:
+    samples: int = 0
+    kinds: Counter = field(default_factory=Counter)
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.samples > 0 and not self.failures
+
+
+def _check_file(path: str) -> tuple[int, Counter, list[str], list[tuple[str, str, str]]]:
+    n, kinds, fails, keys = 0, Counter(), [], []
+    with open(path, encoding="utf-8") as fh:
+        for lineno, line in enumerate(fh, 1):
+            row = json.loads(line)
+            n += 1
+            kinds[row["kind"]] += 1
+            why = recheck(row)
+            if why:
+                fails.append(f"{Path(path).name}:{lineno} ({row.get('kind')}): {why}")
+            keys.append((row["id"], row["scene_id"], row["split"]))
+    return n, kinds, fails, keys
+
+
+def check_folder(folder: str | Path, *, workers: int = 1, limit: int = 50) -> CheckReport:
+    files = sorted(str(p) for p in (Path(folder) / "shards").glob("part-*.jsonl"))
+    rep = CheckReport()
+    if workers > 1 and len(files) > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("fork").Pool(workers) as pool:
+            results = pool.map(_check_file, files)
+    else:
+        results = [_check_file(f) for f in files]
+    ids: set[str] = set()
+    split_of: dict[str, str] = {}
+    for n, kinds, fails, keys in results:
+        rep.samples += n
+        rep.kinds += kinds
+        rep.failures += fails
+        for sid, scene, split in keys:
+            if sid in ids:
+                rep.failures.append(f"duplicate sample id {sid}")
+            ids.add(sid)
+            if split_of.setdefault(scene, split) != split:
+                rep.failures.append(f"scene {scene} is in two splits")
+    if set(split_of) & eval_hashes():
+        rep.failures.append("a training scene equals a frozen evaluation scene")
+    rep.failures = rep.failures[:limit] + ([f"… and {len(rep.failures) - limit} more"]
+                                           if len(rep.failures) > limit else [])
+    return rep
+
+
+def scene_is_eval(scene_json: str) -> bool:
+    return content_hash(from_dict(json.loads(scene_json))) in eval_hashes()

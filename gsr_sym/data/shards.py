@@ -1,0 +1,253 @@
+"""Shards: the plan of a set, writing each shard atomically, resuming, the manifest.
+
+Layout of an output folder::
+
+    DIR/config.json                     samples, seed, samples per scene, generator version
+    DIR/shards/part-00000.jsonl         one sample per line (chat ``messages`` + columns)
+    DIR/shards/part-00000.meta.json     its counts, ids, scenes and sha256 (written after the shard)
+    DIR/manifest.json                   counts per kind / cell / split, seeds, content hash
+    DIR/.plans/                         the Fast Downward plan cache (by problem text)
+
+A shard is ``SCENES_PER_SHARD`` consecutive scenes and depends only on (seed, shard index,
+set size): any machine can make any shard, and a shard whose meta file exists and whose
+hash matches is done (a rerun skips it).  The split (90/5/5) is by scene content hash, so
+one scene's samples are all in one split.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from gsr_sym._io import write_atomic
+from gsr_sym.data.augment import END_STATES, GROUNDING_TEMPLATES, NAMINGS, PHRASINGS, SHUFFLES
+from gsr_sym.data.generate import FACTORS, GENERATOR_VERSION, SAMPLES_PER_SCENE, SHARES, scene_samples
+from gsr_sym.data.trajectories import FIRST_SEED, SEED_STRIDE, PlanCache
+from gsr_sym.errors import GsrError
+
+SCENES_PER_SHARD = 8
+
+
+class DataError(GsrError):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class SetPlan:
+    """What a set is: ``samples`` in total from dataset seed ``seed``."""
+
+    samples: int
+    seed: int = 0
+    per_scene: int = SAMPLES_PER_SCENE
+    scenes_per_shard: int = SCENES_PER_SHARD
+    intermediate: bool = True
+    version: str = GENERATOR_VERSION
+
+    @property
+    def scenes(self) -> int:
+        return max(1, math.ceil(self.samples / self.per_scene))
+
+    @property
+    def shards(self) -> int:
+        return math.ceil(self.scenes / self.scenes_per_shard)
+
+    def quota(self, scene: int) -> int:
+        return self.per_scene if scene < self.scenes - 1 else self.samples - self.per_scene * (self.scenes - 1)
+
+    def scene_range(self, shard: int) -> range:
+        return range(shard * self.scenes_per_shard, min((shard + 1) * self.scenes_per_shard, self.scenes))
+
+
+def shard_path(out: Path, i: int) -> Path:
+    return out / "shards" / f"part-{i:05d}.jsonl"
+
+
+def meta_path(out: Path, i: int) -> Path:
+    return out / "shards" / f"part-{i:05d}.meta.json"
+
+
+def prepare(out: str | Path, plan: SetPlan) -> Path:
+    """Create ``out`` with its config, or check that an existing one is the same set (resume)."""
+    out = Path(out)
+    cfg = out / "config.json"
+    text = json.dumps(asdict(plan), indent=1, sort_keys=True) + "\n"
+    if cfg.is_file():
+        old = json.loads(cfg.read_text(encoding="utf-8"))
+        if old != asdict(plan):
+            raise DataError(f"{out} holds another set ({old}); use a new folder or the same options",
+                            where=str(cfg))
+    else:
+        write_atomic(cfg, text)
+    return out
+
+
+def load_plan(out: str | Path) -> SetPlan:
+    cfg = Path(out) / "config.json"
+    if not cfg.is_file():
+        raise DataError("not a datagen folder (no config.json)", where=str(out))
+    return SetPlan(**json.loads(cfg.read_text(encoding="utf-8")))
+
+
+def _sha(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def shard_done(out: Path, i: int) -> bool:
+    m, s = meta_path(out, i), shard_path(out, i)
+    if not (m.is_file() and s.is_file()):
+        return False
+    try:
+        return json.loads(m.read_text(encoding="utf-8"))["sha256"] == _sha(s)
+    except (ValueError, KeyError):
+        return False
+
+
+def make_shard(out: str | Path, plan: SetPlan, i: int) -> dict[str, Any]:
+    """Generate shard ``i`` and write it (data first, then its meta file; both atomically)."""
+    out = Path(out)
+    t0 = time.perf_counter()
+    cache = PlanCache(out / ".plans")
+    lines: list[str] = []
+    ids: list[str] = []
+    seen: set[str] = set()
+    scenes = []
+    for s in plan.scene_range(i):
+        rows, stats = scene_samples(plan.seed, s, cache, quota=plan.quota(s), intermediate=plan.intermediate)
+        for r in rows:
+            if r["id"] in seen:
+                continue
+            seen.add(r["id"])
+            ids.append(r["id"])
+            lines.append(json.dumps(r, ensure_ascii=False, separators=(",", ":")))
+        scenes.append(asdict(stats))
+    data = ("\n".join(lines) + "\n").encode() if lines else b""
+    write_atomic(shard_path(out, i), data)
+    counts = Counter(json.loads(x)["kind"] for x in lines)
+    meta = {"shard": i, "samples": len(lines), "sha256": hashlib.sha256(data).hexdigest(), "ids": ids,
+            "kinds": dict(sorted(counts.items())), "scenes": scenes, "planner_calls": cache.calls,
+            "planner_seconds": round(cache.seconds, 3), "seconds": round(time.perf_counter() - t0, 3)}
+    write_atomic(meta_path(out, i), json.dumps(meta) + "\n")
+    return meta
+
+
+def _row_counts(path: Path) -> tuple[Counter, Counter, Counter]:
+    kinds, cells, splits = Counter(), Counter(), Counter()
+    with path.open(encoding="utf-8") as fh:
+        for line in fh:
+            r = json.loads(line)
+            kinds[r["kind"]] += 1
+            cells[r["cell"]] += 1
+            splits[r["split"]] += 1
+    return kinds, cells, splits
+
+
+def finalize(out: str | Path) -> dict[str, Any] | None:
+    """Write ``manifest.json`` once every shard is done (None while some are missing).
+    Cross-shard exact duplicates (same messages) are dropped from the later shard."""
+    out = Path(out)
+    plan = load_plan(out)
+    if not all(shard_done(out, i) for i in range(plan.shards)):
+        return None
+    seen: set[str] = set()
+    for i in range(plan.shards):
+        meta = json.loads(meta_path(out, i).read_text(encoding="utf-8"))
+        dups = [x for x in meta["ids"] if x in seen]
+        if dups:  # rare: two seeds gave the same scene content and the same draws
+            drop = set(dups)
+            keep = [ln for ln in shard_path(out, i).read_text(encoding="utf-8").splitlines()
+                    if json.loads(ln)["id"] not in drop]
+            data = ("\n".join(keep) + "\n").encode() if keep else b""
+            write_atomic(shard_path(out, i), data)
+            meta.update(ids=[x for x in meta["ids"] if x not in drop], samples=len(keep),
+                        sha256=hashlib.sha256(data).hexdigest(), duplicates_dropped=len(drop))
+            write_atomic(meta_path(out, i), json.dumps(meta) + "\n")
+        seen.update(meta["ids"])
+    kinds, cells, splits, by_split = Counter(), Counter(), Counter(), {}
+    hashes, tasks, planner, planner_s, seconds, skipped = [], [], 0, 0.0, 0.0, []
+    for i in range(plan.shards):
+        meta = json.loads(meta_path(out, i).read_text(encoding="utf-8"))
+        k, c, s = _row_counts(shard_path(out, i))
+        kinds += k
+        cells += c
+        splits += s
+        hashes.append(meta["sha256"])
+        tasks += [sc["task"] for sc in meta["scenes"]]
+        skipped += [sc["task"] for sc in meta["scenes"] if sc["skipped"]]
+        planner += meta["planner_calls"]
+        planner_s += meta["planner_seconds"]
+        seconds += meta["seconds"]
+    manifest = {
+        "generator_version": plan.version, "config": asdict(plan), "samples": sum(kinds.values()),
+        "kinds": dict(sorted(kinds.items())), "cells": dict(sorted(cells.items())),
+        "splits": dict(sorted(splits.items())), "shards": plan.shards, "scenes": len(tasks),
+        "scenes_skipped": skipped,
+        "seeds": {"first": FIRST_SEED + plan.seed * SEED_STRIDE, "stride_per_dataset_seed": SEED_STRIDE,
+                  "tasks": tasks},
+        "augmentation": {"shuffles": SHUFFLES, "namings": NAMINGS, "phrasings": PHRASINGS,
+                         "end_states": list(END_STATES), "grounding_templates": GROUNDING_TEMPLATES,
+                         "variants_per_base": FACTORS, "shares": SHARES},
+        "content_hash": hashlib.sha256("".join(hashes).encode()).hexdigest(),
+        "shard_sha256": hashes, "planner_calls": planner, "planner_seconds": round(planner_s, 3),
+        "worker_seconds": round(seconds, 3),
+    }
+    write_atomic(out / "manifest.json", json.dumps(manifest, indent=1) + "\n")
+    return manifest
+
+
+def pending(out: str | Path, plan: SetPlan, shard: tuple[int, int] | None = None) -> list[int]:
+    """The shards still to make (of ``shard`` = (i, n): only those with index % n == i)."""
+    out = Path(out)
+    todo = range(plan.shards) if shard is None else range(shard[0], plan.shards, shard[1])
+    return [i for i in todo if not shard_done(out, i)]
+
+
+def _work(args: tuple[str, SetPlan, int]) -> dict[str, Any]:
+    out, plan, i = args
+    return make_shard(out, plan, i)
+
+
+def run(out: str | Path, plan: SetPlan, *, workers: int = 1, shard: tuple[int, int] | None = None,
+        progress: bool = False) -> dict[str, Any] | None:
+    """Make the missing shards with ``workers`` processes; write the manifest when all are done."""
+    out = prepare(out, plan)
+    todo = pending(out, plan, shard)
+    total = sum(plan.quota(s) for i in todo for s in plan.scene_range(i))
+    jobs = [(str(out), plan, i) for i in todo]
+    bar = None
+    if progress:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, \
+            TimeRemainingColumn
+
+        bar = Progress(TextColumn("datagen"), BarColumn(), MofNCompleteColumn(), TextColumn("samples"),
+                       TimeElapsedColumn(), TimeRemainingColumn())
+        bar.start()
+        task = bar.add_task("samples", total=total)
+    try:
+        if workers > 1 and len(jobs) > 1:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("fork" if os.name == "posix" else "spawn")
+            with ctx.Pool(workers, maxtasksperchild=8) as pool:
+                for meta in pool.imap_unordered(_work, jobs):
+                    if bar is not None:
+                        bar.advance(task, meta["samples"])
+        else:
+            for job in jobs:
+                meta = _work(job)
+                if bar is not None:
+                    bar.advance(task, meta["samples"])
+    finally:
+        if bar is not None:
+            bar.stop()
+    return finalize(out)

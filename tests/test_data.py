@@ -1,0 +1,140 @@
+"""The Manip-Cognition data engine: labels re-verify, determinism, resume, shards, no eval leak."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from gsr_sym.bench.generate import CELLS
+from gsr_sym.cli import main
+from gsr_sym.data import KINDS, SetPlan, check_folder, recheck, run
+from gsr_sym.data.augment import rename_graph, rename_map, rename_text, strip, word_map
+from gsr_sym.data.shards import meta_path, shard_path
+from gsr_sym.data.trajectories import FIRST_SEED, content_hash, eval_hashes, scene_task
+from gsr_sym.compile import compile_graph
+
+PLAN = SetPlan(samples=700, seed=0, per_scene=350, scenes_per_shard=1)
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("data") / "set"
+    manifest = run(out, PLAN, workers=1)
+    assert manifest is not None
+    return out
+
+
+def _rows(out: Path) -> list[dict]:
+    return [json.loads(ln) for p in sorted((out / "shards").glob("*.jsonl")) for ln in p.read_text().splitlines()]
+
+
+def test_every_sample_reverifies_and_every_kind_is_there(dataset):
+    rep = check_folder(dataset)
+    assert rep.ok, rep.failures
+    assert rep.samples == 700
+    assert set(rep.kinds) == set(KINDS)
+    manifest = json.loads((dataset / "manifest.json").read_text())
+    assert manifest["samples"] == 700 and manifest["shards"] == 2
+    assert sum(manifest["kinds"].values()) == 700
+    assert set(manifest["cells"]) == {CELLS[0], CELLS[1]}
+
+
+def test_rows_are_chat_samples_with_reward_columns(dataset):
+    for r in _rows(dataset):
+        assert [m["role"] for m in r["messages"]] == ["system", "user", "assistant"]
+        assert r["split"] in ("train", "validation", "test")
+        json.loads(r["scene"])
+        if r["kind"] == "planning":
+            assert r["goal"].startswith("(")
+    from gsr_sym.rewards import step_reward
+
+    plan = [r for r in _rows(dataset) if r["kind"] == "planning"][:20]
+    scores = step_reward(None, [r["messages"][-1]["content"] for r in plan], scene=[r["scene"] for r in plan],
+                         goal=[r["goal"] for r in plan])
+    assert len(scores) == len(plan)
+
+
+def test_a_tampered_label_fails_the_check(dataset, tmp_path):
+    rows = _rows(dataset)
+    row = next(r for r in rows if r["kind"] == "world_model")
+    assert recheck(row) is None
+    bad = {**row, "messages": [*row["messages"][:2], {"role": "assistant", "content": "no change"}]}
+    assert recheck(bad) is not None
+    pre = next(r for r in rows if r["kind"] == "precondition")
+    assert "[unmet (" in pre["messages"][-1]["content"]
+    assert recheck({**pre, "actions": ["pick nothing_here"]}) is not None
+
+
+def test_same_seed_gives_byte_identical_shards_and_resume_keeps_done_shards(dataset, tmp_path):
+    other = tmp_path / "again"
+    other.mkdir()
+    shutil.copytree(dataset / ".plans", other / ".plans")  # the plan cache: FD is not rerun
+    run(other, PLAN, shard=(1, 2))  # only shard 1 of 2
+    assert not shard_path(other, 0).exists() and shard_path(other, 1).exists()
+    assert not (other / "manifest.json").exists()
+    before = shard_path(other, 1).stat().st_mtime_ns
+    run(other, PLAN)  # resumes: makes shard 0, leaves shard 1 alone
+    assert shard_path(other, 1).stat().st_mtime_ns == before
+    for i in range(PLAN.shards):
+        assert shard_path(other, i).read_bytes() == shard_path(dataset, i).read_bytes()
+    # an interrupted shard (data without its meta file) is made again, identically
+    meta_path(other, 0).unlink()
+    run(other, PLAN)
+    assert shard_path(other, 0).read_bytes() == shard_path(dataset, 0).read_bytes()
+    assert json.loads((other / "manifest.json").read_text())["content_hash"] == \
+        json.loads((dataset / "manifest.json").read_text())["content_hash"]
+
+
+def test_no_training_scene_is_an_evaluation_scene():
+    evals = eval_hashes()
+    assert 170 <= len(evals) <= 180  # two frozen tasks share their symbolic content with another one
+    for i in range(90):
+        task = scene_task(0, i)
+        assert task.seed >= FIRST_SEED
+        assert content_hash(task.graph) not in evals
+
+
+def test_a_scene_equal_to_an_evaluation_scene_is_skipped(monkeypatch):
+    from gsr_sym.data import trajectories as tr
+
+    first = scene_task(0, 0)
+    monkeypatch.setattr(tr, "eval_hashes", lambda: frozenset({content_hash(first.graph)}))
+    again = tr.scene_task(0, 0)
+    assert again.seed != first.seed and content_hash(again.graph) != content_hash(first.graph)
+
+
+def test_renamed_scene_compiles_and_instruction_follows():
+    import random
+
+    task = scene_task(0, 7)  # gcg-general: cubes, mugs, boxes
+    graph = strip(task.graph)
+    mapping = rename_map(graph, random.Random(0))
+    renamed = rename_graph(graph, mapping)
+    compile_graph(renamed)
+    assert set(mapping.values()) != set(mapping)
+    assert any("cup" in x or "block" in x or "brick" in x for x in mapping.values())
+    text = rename_text(task.instruction, word_map(mapping))
+    assert "cube" not in text and "mug" not in text
+
+
+def test_cli_datagen_and_check(dataset, tmp_path, capsys):
+    assert main(["datagen", "--check", str(dataset)]) == 0
+    assert "OK" in capsys.readouterr().out
+    bad = tmp_path / "bad"
+    shutil.copytree(dataset, bad)
+    p = shard_path(bad, 0)
+    lines = p.read_text().splitlines()
+    row = json.loads(lines[0])
+    row["actions"] = ["pick table"]
+    p.write_text("\n".join([json.dumps(row), *lines[1:]]) + "\n")
+    assert main(["datagen", "--check", str(bad)]) == 1
+    assert main(["datagen", "--out", str(tmp_path / "x"), "--shard", "3/2"]) == 2
+
+
+def test_datasets_reads_the_shards(dataset):
+    datasets = pytest.importorskip("datasets")
+    ds = datasets.load_dataset("json", data_files=sorted(str(p) for p in (dataset / "shards").glob("*.jsonl")))
+    assert ds["train"].num_rows == 700
