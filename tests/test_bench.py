@@ -262,3 +262,10 @@ def test_replay_policy_runs_a_fixed_plan(tmp_path):
                   progress=False)
     assert s["cells"]["sas-general@0"]["tp"] == 1.0 and s["cells"]["sas-general@0"]["mean_steps"] == len(plan) + 1
     assert s["cells"]["sod-easy@0"]["tp"] == 0.0 and s["cells"]["sod-easy@0"]["mean_steps"] == 2
+
+
+def test_the_180_frozen_tasks_are_180_different_tasks():
+    from gsr_sym.bench.generate import symbolic_key
+
+    keys = {symbolic_key(load_task(t).graph) for t in bench.task_ids()}
+    assert len(keys) == 180

@@ -14,6 +14,7 @@ that have a box).
 
 from __future__ import annotations
 
+import functools
 import random
 from collections import Counter
 from dataclasses import dataclass, field
@@ -304,17 +305,44 @@ def _gcg(level: str, rng: random.Random) -> tuple[_Scene, dict[str, str]]:
 _SUITE_FN = {"sod": _sod, "sas": _sas, "gcg": _gcg}
 
 
+def symbolic_key(graph: SceneGraph) -> tuple:
+    """What a task is about, without geometry or asset names: nodes (id, category, colour,
+    states, parts), edges and the gripper.  Two frozen tasks of a cell never share it."""
+    nodes = tuple(sorted((n.id, n.category, n.color or "", tuple(sorted(n.states)), n.parts) for n in graph.nodes))
+    return nodes, tuple(sorted(graph.edges)), graph.holding
+
+
+def _draw(cell: str, seed: int, attempt: int) -> tuple[_Scene, dict[str, str]]:
+    suite, level = cell.split("-", 1)
+    key = f"gsr-bench/{cell}/{seed}" + (f"/{attempt}" if attempt else "")
+    return _SUITE_FN[suite](level, random.Random(key))
+
+
 def generate(cell: str, seed: int) -> Task:
-    """The task of ``cell`` (e.g. ``sas-complex``) for ``seed``; deterministic."""
+    """The task of ``cell`` (e.g. ``sas-complex``) for ``seed``; deterministic.
+
+    Within the frozen seeds (``0 .. SEEDS_PER_CELL - 1``) a draw whose symbolic content equals an
+    earlier seed's of the same cell is drawn again (``…/{seed}/1``, ``/2`` …), so the 180 frozen
+    tasks are 180 different tasks.
+    """
     if cell not in CELLS:
         from gsr_sym._suggest import did_you_mean
 
         raise UnknownCell(f"unknown cell '{cell}'{did_you_mean(cell, CELLS)}; cells: {', '.join(CELLS)}")
-    suite, level = cell.split("-", 1)
-    rng = random.Random(f"gsr-bench/{cell}/{seed}")
-    scene, roles = _SUITE_FN[suite](level, rng)
     family = family_for_cell(cell)
-    return Task(task_id(cell, seed), cell, seed, scene.build(roles), family, roles)
+    earlier = _earlier_keys(cell, seed) if 0 < seed < SEEDS_PER_CELL else frozenset()
+    attempt = 0
+    while True:
+        scene, roles = _draw(cell, seed, attempt)
+        graph = scene.build(roles)
+        if symbolic_key(graph) not in earlier:
+            return Task(task_id(cell, seed), cell, seed, graph, family, roles)
+        attempt += 1
+
+
+@functools.lru_cache(maxsize=len(CELLS) * SEEDS_PER_CELL)
+def _earlier_keys(cell: str, seed: int) -> frozenset:
+    return frozenset(symbolic_key(generate(cell, s).graph) for s in range(seed))
 
 
 __all__ = ["CELLS", "LEVELS", "SEEDS_PER_CELL", "SUITES", "Task", "generate", "parse_task_id", "task_id", "Asset"]

@@ -7,11 +7,11 @@
     blue_box red_box yellow_box - box
     cabinet_1 - cabinet
     black blue brown green grey orange pink purple red silver white yellow - color
-    blue_cube_1 red_cube_1 red_cube_2 yellow_cube_1 - cube
+    blue_cube_1 red_cube_1 red_cube_2 red_cube_3 yellow_cube_1 - cube
     cabinet_1_drawer_bottom cabinet_1_drawer_middle cabinet_1_drawer_top - drawer
     floor_obj - floor
     milk_1 - milk
-    blue_mug_1 red_mug_1 red_mug_2 yellow_mug_1 - mug
+    blue_mug_1 - mug
     popcorn_1 - popcorn
     table_obj - table)
   (:init
@@ -29,12 +29,10 @@
     (clear red_box)
     (clear red_cube_1)
     (clear red_cube_2)
-    (clear red_mug_1)
-    (clear red_mug_2)
+    (clear red_cube_3)
     (clear table_obj)
     (clear yellow_box)
     (clear yellow_cube_1)
-    (clear yellow_mug_1)
     (closed cabinet_1_drawer_bottom)
     (closed cabinet_1_drawer_middle)
     (closed cabinet_1_drawer_top)
@@ -61,12 +59,10 @@
     (has-color red_box red)
     (has-color red_cube_1 red)
     (has-color red_cube_2 red)
-    (has-color red_mug_1 red)
-    (has-color red_mug_2 red)
+    (has-color red_cube_3 red)
     (has-color table_obj brown)
     (has-color yellow_box yellow)
     (has-color yellow_cube_1 yellow)
-    (has-color yellow_mug_1 yellow)
     (ontop blue_box table_obj)
     (ontop blue_cube_1 table_obj)
     (ontop blue_mug_1 table_obj)
@@ -77,12 +73,10 @@
     (ontop red_box table_obj)
     (ontop red_cube_1 table_obj)
     (ontop red_cube_2 table_obj)
-    (ontop red_mug_1 table_obj)
-    (ontop red_mug_2 table_obj)
+    (ontop red_cube_3 table_obj)
     (ontop table_obj floor_obj)
     (ontop yellow_box table_obj)
     (ontop yellow_cube_1 table_obj)
-    (ontop yellow_mug_1 table_obj)
     (openable blue_box)
     (openable cabinet_1_drawer_bottom)
     (openable cabinet_1_drawer_middle)
@@ -99,10 +93,8 @@
     (packable popcorn_1)
     (packable red_cube_1)
     (packable red_cube_2)
-    (packable red_mug_1)
-    (packable red_mug_2)
+    (packable red_cube_3)
     (packable yellow_cube_1)
-    (packable yellow_mug_1)
     (part-of cabinet_1_drawer_bottom cabinet_1)
     (part-of cabinet_1_drawer_middle cabinet_1)
     (part-of cabinet_1_drawer_top cabinet_1)
@@ -112,6 +104,7 @@
     (support floor_obj)
     (support red_cube_1)
     (support red_cube_2)
+    (support red_cube_3)
     (support table_obj)
     (support yellow_cube_1)
     (uncontained blue_box)
@@ -128,10 +121,8 @@
     (uncontained red_box)
     (uncontained red_cube_1)
     (uncontained red_cube_2)
-    (uncontained red_mug_1)
-    (uncontained red_mug_2)
+    (uncontained red_cube_3)
     (uncontained table_obj)
     (uncontained yellow_box)
-    (uncontained yellow_cube_1)
-    (uncontained yellow_mug_1))
-  (:goal (or (and (inside blue_cube_1 cabinet_1_drawer_top) (inside red_cube_1 cabinet_1_drawer_bottom) (inside red_cube_2 cabinet_1_drawer_bottom) (inside yellow_cube_1 cabinet_1_drawer_middle) (inside blue_mug_1 cabinet_1_drawer_top) (inside red_mug_1 cabinet_1_drawer_bottom) (inside red_mug_2 cabinet_1_drawer_bottom) (inside yellow_mug_1 cabinet_1_drawer_middle)) (and (inside blue_cube_1 cabinet_1_drawer_middle) (inside red_cube_1 cabinet_1_drawer_bottom) (inside red_cube_2 cabinet_1_drawer_bottom) (inside yellow_cube_1 cabinet_1_drawer_top) (inside blue_mug_1 cabinet_1_drawer_middle) (inside red_mug_1 cabinet_1_drawer_bottom) (inside red_mug_2 cabinet_1_drawer_bottom) (inside yellow_mug_1 cabinet_1_drawer_top)) (and (inside blue_cube_1 cabinet_1_drawer_top) (inside red_cube_1 cabinet_1_drawer_middle) (inside red_cube_2 cabinet_1_drawer_middle) (inside yellow_cube_1 cabinet_1_drawer_bottom) (inside blue_mug_1 cabinet_1_drawer_top) (inside red_mug_1 cabinet_1_drawer_middle) (inside red_mug_2 cabinet_1_drawer_middle) (inside yellow_mug_1 cabinet_1_drawer_bottom)) (and (inside blue_cube_1 cabinet_1_drawer_bottom) (inside red_cube_1 cabinet_1_drawer_middle) (inside red_cube_2 cabinet_1_drawer_middle) (inside yellow_cube_1 cabinet_1_drawer_top) (inside blue_mug_1 cabinet_1_drawer_bottom) (inside red_mug_1 cabinet_1_drawer_middle) (inside red_mug_2 cabinet_1_drawer_middle) (inside yellow_mug_1 cabinet_1_drawer_top)) (and (inside blue_cube_1 cabinet_1_drawer_middle) (inside red_cube_1 cabinet_1_drawer_top) (inside red_cube_2 cabinet_1_drawer_top) (inside yellow_cube_1 cabinet_1_drawer_bottom) (inside blue_mug_1 cabinet_1_drawer_middle) (inside red_mug_1 cabinet_1_drawer_top) (inside red_mug_2 cabinet_1_drawer_top) (inside yellow_mug_1 cabinet_1_drawer_bottom)) (and (inside blue_cube_1 cabinet_1_drawer_bottom) (inside red_cube_1 cabinet_1_drawer_top) (inside red_cube_2 cabinet_1_drawer_top) (inside yellow_cube_1 cabinet_1_drawer_middle) (inside blue_mug_1 cabinet_1_drawer_bottom) (inside red_mug_1 cabinet_1_drawer_top) (inside red_mug_2 cabinet_1_drawer_top) (inside yellow_mug_1 cabinet_1_drawer_middle)))))
+    (uncontained yellow_cube_1))
+  (:goal (or (and (inside blue_cube_1 cabinet_1_drawer_top) (inside red_cube_1 cabinet_1_drawer_bottom) (inside red_cube_2 cabinet_1_drawer_bottom) (inside red_cube_3 cabinet_1_drawer_bottom) (inside yellow_cube_1 cabinet_1_drawer_middle) (inside blue_mug_1 cabinet_1_drawer_top)) (and (inside blue_cube_1 cabinet_1_drawer_middle) (inside red_cube_1 cabinet_1_drawer_bottom) (inside red_cube_2 cabinet_1_drawer_bottom) (inside red_cube_3 cabinet_1_drawer_bottom) (inside yellow_cube_1 cabinet_1_drawer_top) (inside blue_mug_1 cabinet_1_drawer_middle)) (and (inside blue_cube_1 cabinet_1_drawer_top) (inside red_cube_1 cabinet_1_drawer_middle) (inside red_cube_2 cabinet_1_drawer_middle) (inside red_cube_3 cabinet_1_drawer_middle) (inside yellow_cube_1 cabinet_1_drawer_bottom) (inside blue_mug_1 cabinet_1_drawer_top)) (and (inside blue_cube_1 cabinet_1_drawer_bottom) (inside red_cube_1 cabinet_1_drawer_middle) (inside red_cube_2 cabinet_1_drawer_middle) (inside red_cube_3 cabinet_1_drawer_middle) (inside yellow_cube_1 cabinet_1_drawer_top) (inside blue_mug_1 cabinet_1_drawer_bottom)) (and (inside blue_cube_1 cabinet_1_drawer_middle) (inside red_cube_1 cabinet_1_drawer_top) (inside red_cube_2 cabinet_1_drawer_top) (inside red_cube_3 cabinet_1_drawer_top) (inside yellow_cube_1 cabinet_1_drawer_bottom) (inside blue_mug_1 cabinet_1_drawer_middle)) (and (inside blue_cube_1 cabinet_1_drawer_bottom) (inside red_cube_1 cabinet_1_drawer_top) (inside red_cube_2 cabinet_1_drawer_top) (inside red_cube_3 cabinet_1_drawer_top) (inside yellow_cube_1 cabinet_1_drawer_middle) (inside blue_mug_1 cabinet_1_drawer_bottom)))))
