@@ -109,12 +109,13 @@ class Problem:
                 f"{objs}  (:init\n{init})\n  (:goal {goal}))\n")
 
     # -- back to the scene graph ------------------------------------------------
-    def to_graph(self, state: Iterable[Atom]) -> SceneGraph:
+    def to_graph(self, state: Iterable[Atom], *, check: bool = True) -> SceneGraph:
         """The scene graph of a PDDL state: the compiled graph's nodes with edges,
         states and gripper read from ``state``.
 
         ``beside`` edges of the original graph survive while neither end has
-        moved from where it started.
+        moved from where it started.  ``check=False`` skips the consistency checks, for
+        states reached by the domain's actions from this problem's (consistent) scene.
         """
         state = frozenset(state)
         names = self.names
@@ -151,6 +152,8 @@ class Problem:
             if not self.category(self.ids[n.id]).openable:  # a lidless container's (opened x) is implied
                 states -= {"open", "closed"}
             nodes.append(n if states == n.states else replace(n, states=states))
+        if not check:  # a state the domain's actions reached from a consistent scene is consistent
+            return SceneGraph(tuple(nodes), tuple(edges), holding, self.graph.meta)
         return scene_graph(nodes, edges, holding, meta=self.graph.meta)
 
 

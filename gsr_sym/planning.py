@@ -185,4 +185,41 @@ def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | 
     return PlanResult(planner, status, (), (), seconds, str(res.status.name))
 
 
-__all__ = ["PLANNERS", "PlanResult", "PlanningError", "solve", "strips_task", "to_command"]
+def solve_with_driver(problem: Problem, *, alias: str = "lama-first", timeout: float | None = 60.0) -> PlanResult:
+    """Fast Downward through its own driver, without unified-planning's PDDL round trip.
+
+    The same planner and configuration as ``solve(problem, "fast-downward")`` (the
+    ``lama-first`` alias, the driver and binaries that ``up-fast-downward`` installs), for
+    the data engine, where unified-planning's parsing and writing would double the cost of
+    every plan.  The plan is read back into ground actions and commands as :func:`solve` does.
+    """
+    import importlib.resources
+    import subprocess
+    import sys
+
+    dom, prob = strips_task(problem)
+    t0 = time.perf_counter()
+    driver = importlib.resources.files("up_fast_downward").joinpath("downward/fast-downward.py")
+    with tempfile.TemporaryDirectory(prefix="gsr-sym-fd-") as scratch:
+        d, p, plan = (os.path.join(scratch, n) for n in ("domain.pddl", "problem.pddl", "plan"))
+        with open(d, "w", encoding="utf-8") as fh:
+            fh.write(dom)
+        with open(p, "w", encoding="utf-8") as fh:
+            fh.write(prob)
+        cmd = [sys.executable, str(driver), "--plan-file", plan, "--alias", alias, d, p]
+        try:
+            proc = subprocess.run(cmd, cwd=scratch, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return PlanResult("fast-downward", "timeout", (), (), time.perf_counter() - t0)
+        seconds = time.perf_counter() - t0
+        if proc.returncode != 0 or not os.path.exists(plan):
+            # the driver's exit codes: 10-12 unsolvable, 23 search time out
+            status = "unsolvable" if proc.returncode in (10, 11, 12) else "error"
+            return PlanResult("fast-downward", status, (), (), seconds, f"driver exit code {proc.returncode}")
+        with open(plan, encoding="utf-8") as fh:
+            acts = [line.strip() for line in fh if line.startswith("(")]
+    acts = [a for a in acts if not a[1:].startswith("reach-goal-")]
+    return PlanResult("fast-downward", "solved", tuple(acts), tuple(to_command(problem, a) for a in acts), seconds)
+
+
+__all__ = ["PLANNERS", "PlanResult", "PlanningError", "solve", "solve_with_driver", "strips_task", "to_command"]

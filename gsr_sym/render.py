@@ -24,7 +24,23 @@ from gsr_sym.scene_graph import Edge, Node, SceneGraph
 _HIDDEN = frozenset({"asset"})
 
 
+_NODE_TEXT: dict[int, tuple[Node, str]] = {}
+
+
 def _node_text(n: Node) -> str:
+    """The text of a node, memoised per node object (graphs derived from one another share
+    their unchanged nodes, so the same node is rendered many times)."""
+    hit = _NODE_TEXT.get(id(n))
+    if hit is not None and hit[0] is n:
+        return hit[1]
+    text = _node_text_new(n)
+    if len(_NODE_TEXT) > 1 << 16:
+        _NODE_TEXT.clear()
+    _NODE_TEXT[id(n)] = (n, text)
+    return text
+
+
+def _node_text_new(n: Node) -> str:
     bits = [n.category]
     for k in sorted(n.attributes):
         if k in _HIDDEN:

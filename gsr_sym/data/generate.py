@@ -169,7 +169,7 @@ def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPL
             state = states[base.traj][base.t]
             sj = jcache.get(state)
             if sj is None:
-                sj = jcache[state] = scene_json(prob.to_graph(state))
+                sj = jcache[state] = scene_json(prob.to_graph(state, check=False))
             cmds = trajs[base.traj]
             if base.kind in ("world_model", "precondition"):
                 actions = [rename_ids(base.action or "", mapping)]

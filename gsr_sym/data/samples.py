@@ -22,7 +22,7 @@ import functools
 import hashlib
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from gsr_sym.compile import Problem, compile_graph
@@ -64,6 +64,8 @@ class Compiled:
     graph: SceneGraph
     problem: Problem
     verifier: Verifier
+    #: final states of action sequences already run on this scene (the variants of a base share them)
+    runs: dict = field(default_factory=dict)
 
 
 @functools.lru_cache(maxsize=512)
@@ -88,6 +90,14 @@ def _task(instruction: str | None) -> str:
 
 def _run(c: Compiled, actions: Sequence[str]) -> frozenset:
     """Execute ``actions`` from the scene; every step must execute without any error."""
+    key = tuple(actions)
+    hit = c.runs.get(key)
+    if hit is None:
+        hit = c.runs[key] = _execute(c, key)
+    return hit
+
+
+def _execute(c: Compiled, actions: Sequence[str]) -> frozenset:
     state = c.problem.init
     for i, a in enumerate(actions):
         r = c.verifier.step(state, a, index=i)
@@ -140,7 +150,7 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
     if kind == "forward":
         if not actions:
             raise LabelError("a forward-reasoning sample needs at least one action")
-        after = c.problem.to_graph(_run(c, actions))
+        after = c.problem.to_graph(_run(c, actions), check=False)
         return (f"Scene graph before:\n{_sg(g, seed)}\nScene graph after:\n{_sg(after, int(params['seed2']))}\n"
                 f"{_task(instruction)}Which actions lead from before to after?", "\n".join(actions))
     if kind == "planning":
@@ -154,7 +164,7 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
             raise LabelError("the actions do not reach the goal")
         variant = END_STATES[int(params["end"])]
         return (f"{sg}{_task(instruction)}{_END_ASK[variant]}",
-                _end_state(variant, g, c.problem.to_graph(state), seed))
+                _end_state(variant, g, c.problem.to_graph(state, check=False), seed))
     if kind == "precondition":
         (a,) = actions
         r = c.verifier.step(c.problem.init, a).report

@@ -92,9 +92,9 @@ class PlanCache:
             data = json.loads(path.read_text(encoding="utf-8"))
             cmds = None if data["commands"] is None else tuple(data["commands"])
         else:
-            from gsr_sym.planning import solve
+            from gsr_sym.planning import solve_with_driver
 
-            res = solve(problem, "fast-downward", timeout=60.0)
+            res = solve_with_driver(problem, timeout=60.0)
             self.calls += 1
             self.seconds += res.seconds
             cmds = res.commands if res.solved else None
