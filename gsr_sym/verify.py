@@ -39,6 +39,8 @@ from typing import Any, NamedTuple
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
 from gsr_sym.compile import PREDICATE_STATES, Problem
 from gsr_sym.delta import Delta, StateChange
+from gsr_sym.explain import a_noun as _a
+from gsr_sym.explain import blocked_by, explain
 from gsr_sym.pddl.domain import Atom, Schema
 from gsr_sym.pddl.formula import All, Lit, counts, holds
 from gsr_sym.scene_graph import Edge, SceneGraph
@@ -301,20 +303,6 @@ class Verifier:
     def _word(self, name: str) -> str:
         return self._names.get(name, name)
 
-    @staticmethod
-    def _location(state: State, x: str) -> Atom | None:
-        for a in state:
-            if (a[0] == "ontop" or a[0] == "inside") and a[1] == x:
-                return a
-        return None
-
-    @staticmethod
-    def _held(state: State) -> str | None:
-        for a in state:
-            if a[0] == "holding":
-                return a[1]
-        return None
-
     def ground(self, cmd: Command | PDDLCall, state: State, where: "_Where | None" = None) -> Grounded:
         """Bind a command to a PDDL action in ``state`` (implied arguments filled in)."""
         where = where or _Where.of(state)
@@ -349,63 +337,8 @@ class Verifier:
 
     # -- explanations ---------------------------------------------------------
     def explain(self, atom: Atom, state: State, verb: str) -> str:
-        """An unmet precondition as a sentence in scene-graph words."""
-        w = self._word
-        p, args = atom[0], atom[1:]
-        x = args[0] if args else None
-        if p == "handempty":
-            held = self._held(state)
-            return f"the gripper holds {w(held) if held else 'something'}; {verb} needs an empty gripper"
-        if p == "holding":
-            held = self._held(state)
-            if x == "?o" or held is None:
-                return f"the gripper is empty; {verb} needs the object to place in the gripper"
-            return f"the gripper holds {w(held)}, not {w(x)}"  # type: ignore[arg-type]
-        if p == "clear":
-            if self._held(state) == x:
-                return f"{w(x)} is in the gripper"  # type: ignore[arg-type]
-            above = [w(a[1]) for a in state if a[0] == "ontop" and a[2] == x]
-            if above:
-                return f"{', '.join(sorted(above))} {'is' if len(above) == 1 else 'are'} on top of {w(x)}; " \
-                       f"{verb} needs nothing on it"  # type: ignore[arg-type]
-            return f"{w(x)} is not clear"  # type: ignore[arg-type]
-        if p == "ontop" and args[1] == "?s":
-            if self._held(state) == x:
-                return f"{w(x)} is already in the gripper"  # type: ignore[arg-type]
-            return f"{w(x)} is not on or inside anything"  # type: ignore[arg-type]
-        if p == "opened":
-            return f"{w(x)} is closed; {verb} needs it open"  # type: ignore[arg-type]
-        if p == "closed":
-            if len(args) == 1 and verb == "open":
-                return f"{w(x)} is already open"  # type: ignore[arg-type]
-            return f"{w(x)} is open; {verb} needs it closed"  # type: ignore[arg-type]
-        if p == "turned-off":
-            return f"{w(x)} is already on"  # type: ignore[arg-type]
-        if p == "turned-on":
-            return f"{w(x)} is off; {verb} needs it on"  # type: ignore[arg-type]
-        if p == "uncontained":
-            loc = self._location(state, x)  # type: ignore[arg-type]
-            where = f" {w(loc[2])}" if loc else " a container"
-            return f"{w(x)} is inside{where}; nothing can be stacked on things inside a container"  # type: ignore[arg-type]
-        cat = self._types.get(x or "", "?")
-        if p == "support":
-            return f"{w(x)} is {_a(cat)}; nothing can be placed on top of it"  # type: ignore[arg-type]
-        if p == "container":
-            return f"{w(x)} is {_a(cat)}; nothing can be placed inside it"  # type: ignore[arg-type]
-        if p == "packable":
-            return f"{w(x)} is {_a(cat)}; it does not fit inside a container"  # type: ignore[arg-type]
-        if p == "openable":
-            return f"{w(x)} is {_a(cat)}; it cannot be opened or closed"  # type: ignore[arg-type]
-        if p == "guard":
-            return f"{w(x)} does not block {w(args[1])}"  # type: ignore[arg-type]
-        word = PREDICATE_STATES.get(p)
-        if word:
-            return f"{w(x)} is not {word}"  # type: ignore[arg-type]
-        return f"({' '.join((p, *(w(a) for a in args)))}) does not hold"
-
-    def _explain_guard_block(self, atom: Atom, target: str, state: State) -> str:
-        return (f"{self._word(atom[1])} is open and blocks {self._word(target)} below it; "
-                f"close {self._word(atom[1])} first")
+        """An unmet precondition as a sentence in scene-graph words (see :mod:`gsr_sym.explain`)."""
+        return explain(atom, state, verb, names=self._names, types=self._types)
 
     def _score(self, state: State | set[Atom]) -> tuple[float, bool]:
         """(task progress, goal satisfied) of ``state``."""
@@ -518,7 +451,7 @@ class Verifier:
             else:
                 kind = ErrorKind.MISSING_STEP
             if a[0] == "closed" and g.schema is not None and g.schema.name == "open" and a[1] != target:
-                sentence = self._explain_guard_block(a, target, state)
+                sentence = blocked_by(a[1], target, names=self._names)
             else:
                 sentence = self.explain(a, state, verb)
             unmet.append(Unmet(_atom_text(a), sentence, kind))
@@ -643,10 +576,6 @@ class Verifier:
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
         return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
-
-
-def _a(noun: str) -> str:
-    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 
 
 def _ratio(st: tuple[int, int]) -> float:

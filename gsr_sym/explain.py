@@ -1,0 +1,103 @@
+"""Unmet preconditions as sentences in scene-graph words: what the verifier says and why.
+
+Each sentence names the node ids the user sees (never the PDDL names) and, where it helps, what
+the action needs ("red_box is closed; place inside needs it open").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from gsr_sym.compile import PREDICATE_STATES
+from gsr_sym.pddl.domain import Atom
+
+
+def a_noun(noun: str) -> str:
+    """``a cube``, ``an item``."""
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
+
+
+def _held(state: Iterable[Atom]) -> str | None:
+    for a in state:
+        if a[0] == "holding":
+            return a[1]
+    return None
+
+
+def _location(state: Iterable[Atom], x: str) -> Atom | None:
+    for a in state:
+        if (a[0] == "ontop" or a[0] == "inside") and a[1] == x:
+            return a
+    return None
+
+
+def blocked_by(upper: str, lower: str, *, names: Mapping[str, str]) -> str:
+    """The drawer-blocking sentence: the open drawer ``upper`` stands above ``lower``."""
+    u, d = names.get(upper, upper), names.get(lower, lower)
+    return f"{u} is open and blocks {d} below it; close {u} first"
+
+
+def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str, str],
+            types: Mapping[str, str]) -> str:
+    """An unmet precondition as a sentence in scene-graph words.
+
+    Args:
+        atom: the unmet ground atom (PDDL names; ``?o`` marks an argument the state could not supply).
+        state: the state the action was proposed in.
+        verb: the action as the sentence names it ("pick", "place inside" …).
+        names: PDDL name -> node id.
+        types: PDDL name -> PDDL type (the category).
+    """
+    def w(x: str) -> str:
+        return names.get(x, x)
+
+    p, args = atom[0], atom[1:]
+    x = args[0] if args else ""
+    if p == "handempty":
+        held = _held(state)
+        return f"the gripper holds {w(held) if held else 'something'}; {verb} needs an empty gripper"
+    if p == "holding":
+        held = _held(state)
+        if x == "?o" or held is None:
+            return f"the gripper is empty; {verb} needs the object to place in the gripper"
+        return f"the gripper holds {w(held)}, not {w(x)}"
+    if p == "clear":
+        if _held(state) == x:
+            return f"{w(x)} is in the gripper"
+        above = sorted(w(a[1]) for a in state if a[0] == "ontop" and a[2] == x)
+        if above:
+            return f"{', '.join(above)} {'is' if len(above) == 1 else 'are'} on top of {w(x)}; {verb} needs nothing on it"
+        return f"{w(x)} is not clear"
+    if p == "ontop" and args[1] == "?s":
+        if _held(state) == x:
+            return f"{w(x)} is already in the gripper"
+        return f"{w(x)} is not on or inside anything"
+    if p == "opened":
+        return f"{w(x)} is closed; {verb} needs it open"
+    if p == "closed":
+        if len(args) == 1 and verb == "open":
+            return f"{w(x)} is already open"
+        return f"{w(x)} is open; {verb} needs it closed"
+    if p == "turned-off":
+        return f"{w(x)} is already on"
+    if p == "turned-on":
+        return f"{w(x)} is off; {verb} needs it on"
+    if p == "uncontained":
+        loc = _location(state, x)
+        where = f" {w(loc[2])}" if loc else " a container"
+        return f"{w(x)} is inside{where}; nothing can be stacked on things inside a container"
+    cat = types.get(x, "?")
+    if p == "support":
+        return f"{w(x)} is {a_noun(cat)}; nothing can be placed on top of it"
+    if p == "container":
+        return f"{w(x)} is {a_noun(cat)}; nothing can be placed inside it"
+    if p == "packable":
+        return f"{w(x)} is {a_noun(cat)}; it does not fit inside a container"
+    if p == "openable":
+        return f"{w(x)} is {a_noun(cat)}; it cannot be opened or closed"
+    if p == "guard":
+        return f"{w(x)} does not block {w(args[1])}"
+    word = PREDICATE_STATES.get(p)
+    if word:
+        return f"{w(x)} is not {word}"
+    return f"({' '.join((p, *(w(a) for a in args)))}) does not hold"
