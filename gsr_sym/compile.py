@@ -26,7 +26,6 @@ mapping is reversible.  Ids that differ only in case are refused.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 

@@ -37,6 +37,16 @@ def blocked_by(upper: str, lower: str, *, names: Mapping[str, str]) -> str:
     return f"{u} is open and blocks {d} below it; close {u} first"
 
 
+#: Fluent preconditions whose sentence only names the object: "<id> <sentence>".
+_STATE_SENTENCES = {"opened": "is closed; {verb} needs it open", "closed": "is open; {verb} needs it closed",
+                    "turned-off": "is already on", "turned-on": "is off; {verb} needs it on"}
+#: Static preconditions: the kind of object is wrong ("<id> is a <category>; <sentence>").
+_AFFORDANCE_SENTENCES = {"support": "nothing can be placed on top of it",
+                         "container": "nothing can be placed inside it",
+                         "packable": "it does not fit inside a container",
+                         "openable": "it cannot be opened or closed"}
+
+
 def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str, str],
             types: Mapping[str, str]) -> str:
     """An unmet precondition as a sentence in scene-graph words.
@@ -72,29 +82,16 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         if _held(state) == x:
             return f"{w(x)} is already in the gripper"
         return f"{w(x)} is not on or inside anything"
-    if p == "opened":
-        return f"{w(x)} is closed; {verb} needs it open"
-    if p == "closed":
-        if len(args) == 1 and verb == "open":
-            return f"{w(x)} is already open"
-        return f"{w(x)} is open; {verb} needs it closed"
-    if p == "turned-off":
-        return f"{w(x)} is already on"
-    if p == "turned-on":
-        return f"{w(x)} is off; {verb} needs it on"
+    if p == "closed" and len(args) == 1 and verb == "open":
+        return f"{w(x)} is already open"
+    if p in _STATE_SENTENCES:
+        return f"{w(x)} {_STATE_SENTENCES[p].format(verb=verb)}"
     if p == "uncontained":
         loc = _location(state, x)
         where = f" {w(loc[2])}" if loc else " a container"
         return f"{w(x)} is inside{where}; nothing can be stacked on things inside a container"
-    cat = types.get(x, "?")
-    if p == "support":
-        return f"{w(x)} is {a_noun(cat)}; nothing can be placed on top of it"
-    if p == "container":
-        return f"{w(x)} is {a_noun(cat)}; nothing can be placed inside it"
-    if p == "packable":
-        return f"{w(x)} is {a_noun(cat)}; it does not fit inside a container"
-    if p == "openable":
-        return f"{w(x)} is {a_noun(cat)}; it cannot be opened or closed"
+    if p in _AFFORDANCE_SENTENCES:
+        return f"{w(x)} is {a_noun(types.get(x, '?'))}; {_AFFORDANCE_SENTENCES[p]}"
     if p == "guard":
         return f"{w(x)} does not block {w(args[1])}"
     word = PREDICATE_STATES.get(p)

@@ -256,7 +256,6 @@ class Verifier:
         for a in problem.static:
             if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
                 self._guard[a[2]] = a[1]
-        self._cache: dict[tuple[str, tuple[str, ...]], tuple[frozenset, frozenset, frozenset]] = {}
         self._grounded_cache: dict[tuple[str, tuple[str, ...]], Grounded] = {}
         self._parsed: dict[str, Parsed] = {}
         self._edge_cache: dict[tuple[frozenset, frozenset], tuple] = {}
@@ -274,13 +273,6 @@ class Verifier:
             self._goal_literals = tuple((c.atom, c.positive) for c in goal.children)  # type: ignore[union-attr]
 
     # -- grounding ------------------------------------------------------------
-    def _sub(self, schema: Schema, args: tuple[str, ...]) -> tuple[frozenset, frozenset, frozenset]:
-        key = (schema.name, args)
-        hit = self._cache.get(key)
-        if hit is None:
-            hit = self._cache[key] = schema.ground(args)
-        return hit
-
     def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
         key = (name, args)
         hit = self._grounded_cache.get(key)
@@ -290,7 +282,7 @@ class Verifier:
 
     def _ground_new(self, name: str, args: tuple[str, ...]) -> Grounded:
         schema = self._schemas[name]
-        pre, add, delete = self._sub(schema, args)
+        pre, add, delete = schema.ground(args)  # once per (schema, args): _grounded caches the result
         d = self.problem.domain
         for a, (_, t) in zip(args, schema.params):
             if not a.startswith("?") and not d.is_subtype(self._types.get(a, "object"), t):
@@ -340,7 +332,7 @@ class Verifier:
         """An unmet precondition as a sentence in scene-graph words (see :mod:`gsr_sym.explain`)."""
         return explain(atom, state, verb, names=self._names, types=self._types)
 
-    def _score(self, state: State | set[Atom]) -> tuple[float, bool]:
+    def score(self, state: State | set[Atom]) -> tuple[float, bool]:
         """(task progress, goal satisfied) of ``state``."""
         lits = self._goal_literals
         if lits is not None:  # a conjunction of literals: count them directly
@@ -381,7 +373,7 @@ class Verifier:
                    action: str | None = None, unmet: tuple[Unmet, ...] = (), delta: Delta = _EMPTY,
                    new: State = state, suggestion: str | None = None, after: "_Where | None" = None,
                    added: frozenset[Atom] = frozenset()) -> StepResult:
-            prog, sat = self._score(new)
+            prog, sat = self.score(new)
             return StepResult(StepReport(index, text, command, action, valid, True, err, msg, unmet, delta, prog, sat,
                                          suggestion), new, after or where, added)
 
@@ -434,7 +426,7 @@ class Verifier:
                 new = state
             else:
                 new = (state - removed) | add
-            prog, sat = self._score(new)
+            prog, sat = self.score(new)
             return StepResult(StepReport(index, text, command, g.text, True, True, None, "ok", (), delta, prog, sat),
                               new, after, add)
         unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
@@ -551,8 +543,7 @@ class Verifier:
         if mode not in ("continue", "stop"):
             raise ValueError(f"mode must be 'continue' or 'stop', got {mode!r}")
         state = set(self.initial if state is None else state)  # updated in place step by step
-        goal = self.problem.goal
-        init_prog = 0.0 if goal is None else _ratio(counts(goal, state))
+        init_prog = self.score(state)[0]
         seen: set[Atom] = set(state)
         where = _Where.of(state)
         steps: list[StepReport] = []
@@ -576,10 +567,6 @@ class Verifier:
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
         return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
-
-
-def _ratio(st: tuple[int, int]) -> float:
-    return st[0] / st[1] if st[1] else 1.0
 
 
 _ORDER = {"packable": 0, "support": 0, "container": 0, "openable": 0, "holding": 1, "handempty": 1}

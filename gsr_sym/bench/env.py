@@ -32,7 +32,7 @@ from gymnasium import spaces
 
 from gsr_sym.bench.generate import Task
 from gsr_sym.bench.noise import Observation, observe
-from gsr_sym.pddl.formula import counts, holds
+from gsr_sym.pddl.formula import holds
 from gsr_sym.verify import Verifier
 
 _CHARSET = frozenset(string.printable)
@@ -77,13 +77,6 @@ class GSREnv(gym.Env):
         self._last: Observation | None = None
 
     # -- helpers ------------------------------------------------------------------
-    def _progress_of(self, state) -> float:
-        goal = self.problem.goal
-        if goal is None:
-            return 0.0
-        s, t = counts(goal, state)
-        return s / t if t else 1.0
-
     def _observe(self) -> tuple[dict[str, Any], Observation]:
         graph = self.problem.to_graph(self._state)
         obs = observe(graph, self.noise, self._noise_rng)
@@ -102,7 +95,7 @@ class GSREnv(gym.Env):
         self._state = self.verifier.initial
         self._seen = set(self._state)
         self._steps = 0
-        self._progress = self._progress_of(self._state)
+        self._progress = self.verifier.score(self._state)[0]
         obs, view = self._observe()
         self._last = view
         info = {"task": self.task.id, "cell": self.task.cell, "progress": self._progress,

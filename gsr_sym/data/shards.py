@@ -173,7 +173,7 @@ def finalize(out: str | Path) -> dict[str, Any] | None:
                         sha256=hashlib.sha256(data).hexdigest(), duplicates_dropped=len(drop))
             write_atomic(meta_path(out, i), json.dumps(meta) + "\n")
         seen.update(meta["ids"])
-    kinds, cells, splits, by_split = Counter(), Counter(), Counter(), {}
+    kinds, cells, splits = Counter(), Counter(), Counter()
     hashes, tasks, planner, planner_s, seconds, skipped = [], [], 0, 0.0, 0.0, []
     for i in range(plan.shards):
         meta = json.loads(meta_path(out, i).read_text(encoding="utf-8"))

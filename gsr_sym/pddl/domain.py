@@ -118,7 +118,7 @@ def parse_typed_list(items: tuple, source: str, node: SExpr, *, default: str = "
     it = iter(items)
     for tok in it:
         if not isinstance(tok, str):
-            raise _err(f"expected a name in a typed list, got a list", source, node)
+            raise _err("expected a name in a typed list, got a list", source, node)
         if tok == "-":
             parent = next(it, None)
             if not isinstance(parent, str):
