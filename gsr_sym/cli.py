@@ -84,6 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--max-steps", type=_positive, help="override the step budget")
     b.add_argument("--out", default="results/bench", help="results folder (default results/bench)")
     b.add_argument("--no-resume", action="store_true", help="start over instead of resuming")
+    b.add_argument("--physics", action="store_true", help="execute each step in pybullet (needs the sim extra)")
 
     bl = sub.add_parser("baselines", help="run the classical planners on every frozen task")
     bl.add_argument("--planners", default="fast-downward,fast-downward-opt,pyperplan")
@@ -107,6 +108,10 @@ def _parser() -> argparse.ArgumentParser:
     dg.add_argument("--no-intermediate", action="store_true", help="no plans from intermediate states")
     dg.add_argument("--check", metavar="DIR", help="re-verify every sample of a generated folder")
     dg.add_argument("--quiet", action="store_true", help="no progress bar")
+    # Commands whose parsers live with their (heavy, optional) subsystems; each gets the rest of argv.
+    for name, text in _DELEGATED_HELP.items():
+        d = sub.add_parser(name, help=text, add_help=False)
+        d.add_argument("rest", nargs=argparse.REMAINDER)
     sub.add_parser("schema", help="print the JSON Schema of 'verify --json'")
     sub.add_parser("demo", help="verify the worked examples of problems/examples and print their reports")
     return p
@@ -254,9 +259,10 @@ def _bench(args: argparse.Namespace) -> int:
         tasks = list(args.task)
     else:
         tasks = task_ids(args.suite, args.level, seeds=min(args.seeds, 20))
+    extra = {"physics": True} if args.physics else {}
     run_bench(args.policy, tasks, trials=args.trials, noise=noise, out=args.out, workers=args.workers,
               base_seed=args.seed, resume=not args.no_resume, progress=sys.stderr.isatty(),
-              max_steps=args.max_steps)
+              max_steps=args.max_steps, **extra)
     from pathlib import Path
 
     sys.stdout.write((Path(args.out) / "table.md").read_text(encoding="utf-8"))
@@ -345,7 +351,23 @@ def _datagen(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"plan": _plan, "bench": _bench, "baselines": _baselines, "generate": _generate, "datagen": _datagen, "verify": _verify, "compile": _compile, "render": _render, "check": _check, "schema": _schema,
+#: command -> (module, help); the module's ``main(argv) -> int`` parses its own arguments.
+_DELEGATED = {
+    "sim": ("gsr_sym.sim.cli", "execute a plan in pybullet with IK and OMPL (needs the sim extra)"),
+    "train": ("gsr_sym.train.cli", "SFT or GRPO training of a language-model policy (needs the llm extra)"),
+    "prompt": ("gsr_sym.policy.cli", "print the policy prompt of a GSR-Bench task"),
+}
+_DELEGATED_HELP = {k: v[1] for k, v in _DELEGATED.items()}
+
+
+def _delegated(args: argparse.Namespace) -> int:
+    import importlib
+
+    module = importlib.import_module(_DELEGATED[args.command][0])
+    return module.main(list(args.rest))
+
+
+_COMMANDS = {**{k: _delegated for k in _DELEGATED}, "plan": _plan, "bench": _bench, "baselines": _baselines, "generate": _generate, "datagen": _datagen, "verify": _verify, "compile": _compile, "render": _render, "check": _check, "schema": _schema,
              "demo": _demo}
 
 
