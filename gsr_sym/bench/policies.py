@@ -13,6 +13,8 @@ A policy is anything with ``reset(task, observation, info)`` and
   and END); the floor every learned policy must beat.
 - ``replay:<file>`` — a fixed plan per task from a JSON file
   ``{"<task id>": ["pick …", …]}`` (or a plan.json with one ``plan``), then END.
+- language models (gsr_sym.policy, docs/policies.md): ``hf:<dir>``, ``smollm2`` and
+  ``openai:<base_url>#<model>``, each with ``?mode=free|grammar|rank|feedback`` and options.
 """
 
 from __future__ import annotations
@@ -163,7 +165,14 @@ class ReplayPolicy:
 
 
 def make_policy(spec: str, *, seed: int = 0) -> Policy:
-    """A policy from its name: ``planner:<engine>``, ``random`` or ``replay:<file>``."""
+    """A policy from its name: ``planner:<engine>``, ``random``, ``replay:<file>``, or a language
+    model (``hf:<dir>``, ``smollm2``, ``openai:<base_url>#<model>``, with ``?mode=…``)."""
+    from gsr_sym.policy.spec import is_lm_spec
+
+    if is_lm_spec(spec):
+        from gsr_sym.policy.spec import make_lm_policy
+
+        return make_lm_policy(spec, seed=seed)
     kind, _, arg = spec.partition(":")
     if kind == "planner":
         return PlannerPolicy(arg or "fast-downward")
@@ -175,8 +184,9 @@ def make_policy(spec: str, *, seed: int = 0) -> Policy:
         return ReplayPolicy(arg)
     from gsr_sym._suggest import did_you_mean
 
-    raise PolicyError(f"unknown policy '{spec}'{did_you_mean(kind, ['planner', 'random', 'replay'])}; "
-                      "known: planner:<engine>, random, replay:<file>")
+    known = ["planner", "random", "replay", "hf", "smollm2", "openai"]
+    raise PolicyError(f"unknown policy '{spec}'{did_you_mean(kind, known)}; known: planner:<engine>, random, "
+                      "replay:<file>, hf:<dir>, smollm2, openai:<base_url>#<model>")
 
 
 __all__ = ["PlannerPolicy", "Policy", "PolicyError", "RandomPolicy", "ReplayPolicy", "make_policy"]

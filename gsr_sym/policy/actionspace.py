@@ -1,0 +1,77 @@
+"""The actions of one decision: every command over the scene's ids, the ones the verifier can
+execute from the observed scene, and the action grammar (EBNF) for constrained decoding.
+
+The observed scene graph (``info["graph"]``, repaired when noise made it inconsistent) is
+compiled with the task's goal; the verifier then says which commands apply.  Rank decoding
+scores those and END; feedback decoding asks the verifier about a proposed action before the
+policy commits to it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from gsr_sym.errors import GsrError
+
+
+@dataclass(frozen=True, slots=True)
+class Check:
+    """The verifier's verdict on a proposed action from the observed scene."""
+
+    valid: bool
+    message: str
+
+
+@dataclass(eq=False)
+class ActionSpace:
+    """The command space of one observation, with its verifier."""
+
+    ids: tuple[str, ...]
+    commands: tuple[str, ...]
+    _verifier: Any
+    _state: Any
+
+    def executable(self) -> list[str]:
+        """The commands the verifier executes without error from this state, then END."""
+        out = []
+        for c in self.commands:
+            r = self._verifier.step(self._state, c).report
+            if r.valid and r.error is None:
+                out.append(c)
+        return out + ["END"]
+
+    def check(self, reply: str) -> Check:
+        if self._verifier is None:
+            return Check(True, "")
+        r = self._verifier.step(self._state, reply).report
+        ok = r.valid and r.error is None
+        return Check(ok, "" if ok else r.message)
+
+
+def action_space(task: Any, info: dict[str, Any]) -> ActionSpace:
+    """The action space of the observation in ``info`` for GSR-Bench task ``task``."""
+    from gsr_sym.bench.noise import repair
+    from gsr_sym.bench.policies import _observation
+    from gsr_sym.compile import compile_graph
+    from gsr_sym.data.trajectories import command_space
+    from gsr_sym.resources import resolve_domain
+    from gsr_sym.verify import Verifier
+
+    graph = repair(_observation(info), resolve_domain("gsr").taxonomy)
+    ids = tuple(n.id for n in graph.nodes)
+    try:
+        problem = compile_graph(graph, goal=task.goal, name=task.id)
+    except GsrError:
+        return ActionSpace(ids, tuple(f"pick {i}" for i in ids), None, None)
+    return ActionSpace(ids, tuple(command_space(graph, problem)), Verifier(problem), problem.init)
+
+
+def grammar(ids: Sequence[str]) -> str:
+    """The action grammar over ``ids`` in EBNF (GBNF, as xgrammar reads it): one command, or END."""
+    alts = " | ".join(json.dumps(i) for i in sorted(set(ids)))
+    return ("root ::= verb \" \" obj | \"END\"\n"
+            "verb ::= \"pick\" | \"place on\" | \"place inside\" | \"open\" | \"close\" | \"turn on\" | \"turn off\"\n"
+            f"obj ::= {alts}\n")

@@ -1,0 +1,127 @@
+"""A language model as a GSR-Bench policy, with four decoding modes.
+
+=========  ================================================================================
+mode       what the policy does at each step
+=========  ================================================================================
+free       generate a reply; the environment's verifier reads the action from it
+grammar    generate under the action grammar over the scene's ids (xgrammar), so the reply
+           is always one well-formed command or END
+rank       score every action the verifier can execute from the observed scene, and END,
+           by the model's log-likelihood (after SayCan); take the best
+feedback   generate; if the verifier rejects the action, put its explanation into the prompt
+           and generate again, up to ``k`` retries; the last reply is sent
+=========  ================================================================================
+
+Greedy decoding unless ``temperature > 0``, then sampled with a seed drawn from the policy's
+seed, the task and the step, so a rerun gives the same episode.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from gsr_sym.actions import extract
+from gsr_sym.policy.actionspace import action_space, grammar
+from gsr_sym.policy.errors import LMError
+from gsr_sym.policy.prompt import Template
+
+MODES = ("free", "grammar", "rank", "feedback")
+
+
+@dataclass(frozen=True, slots=True)
+class Decoding:
+    """Generation settings (written to the run folder beside the results)."""
+
+    mode: str = "free"
+    #: feedback retries
+    k: int = 3
+    temperature: float = 0.0
+    max_new_tokens: int = 24
+    #: how many past actions the prompt shows (templates with {history})
+    history: int = 20
+    #: rank by the summed log-likelihood ("sum") or by its mean per token ("mean", which does not
+    #: favour short actions such as END; for zero-shot models)
+    score: str = "sum"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            from gsr_sym._suggest import did_you_mean
+
+            raise LMError(f"unknown mode '{self.mode}'{did_you_mean(self.mode, MODES)}; known: {', '.join(MODES)}",
+                          where="mode")
+        if self.score not in ("sum", "mean"):
+            raise LMError(f"score must be 'sum' or 'mean', got '{self.score}'", where="score")
+        if self.k < 0 or self.max_new_tokens < 1 or self.temperature < 0 or self.history < 0:
+            raise LMError("k, history and temperature must be >= 0 and max_new_tokens >= 1", where="decoding")
+
+
+@dataclass(eq=False)
+class LMPolicy:
+    """``reset(task, observation, info)`` / ``act(observation, info) -> str`` over a backend
+    (an object with ``generate(messages, …)`` and, for rank, ``score(messages, continuations)``)."""
+
+    model: Any
+    template: Template
+    decoding: Decoding = field(default_factory=Decoding)
+    spec: str = ""
+    #: model calls and rejected attempts so far (feedback mode)
+    calls: int = 0
+    retries: int = 0
+    _task: Any = None
+    _history: list[str] = field(default_factory=list)
+    _step: int = 0
+
+    def reset(self, task: Any, observation: dict[str, Any], info: dict[str, Any]) -> None:
+        self._task = task
+        self._history = []
+        self._step = 0
+
+    def messages(self, observation: dict[str, Any], feedback: list[tuple[str, str]] = ()) -> list[dict[str, str]]:
+        hist = self._history[-self.decoding.history:] if self.decoding.history else []
+        return self.template.messages(scene=observation["scene"], instruction=observation["instruction"],
+                                      history=hist, objects=observation["objects"], feedback=feedback)
+
+    def _seed(self) -> int:
+        import zlib
+
+        tid = getattr(self._task, "id", "")
+        return zlib.crc32(f"{self.decoding.seed}/{tid}/{self._step}".encode())
+
+    def _generate(self, messages: list[dict[str, str]], *, constrained: str | None = None) -> str:
+        self.calls += 1
+        d = self.decoding
+        return self.model.generate(messages, max_new_tokens=d.max_new_tokens, temperature=d.temperature,
+                                   seed=self._seed() + self.calls, grammar=constrained)
+
+    def act(self, observation: dict[str, Any], info: dict[str, Any]) -> str:
+        mode = self.decoding.mode
+        if mode == "rank":
+            space = action_space(self._task, info)
+            cands = space.executable()
+            self.calls += 1
+            scores = self.model.score(self.messages(observation), cands, mean=self.decoding.score == "mean")
+            reply = cands[max(range(len(cands)), key=lambda i: (scores[i], -i))]
+        elif mode == "grammar":
+            reply = self._generate(self.messages(observation), constrained=grammar(observation["objects"]))
+        elif mode == "free":
+            reply = self._generate(self.messages(observation))
+        else:  # feedback
+            space = action_space(self._task, info)
+            feedback: list[tuple[str, str]] = []
+            while True:
+                reply = self._generate(self.messages(observation, feedback))
+                verdict = space.check(reply)
+                if verdict.valid or len(feedback) >= self.decoding.k:
+                    break
+                self.retries += 1
+                feedback.append((extract(reply) or reply, verdict.message))
+        self._step += 1
+        self._history.append(extract(reply) or reply)
+        return reply
+
+    def settings(self) -> dict[str, Any]:
+        from dataclasses import asdict
+
+        return {"spec": self.spec, "template": self.template.name, **asdict(self.decoding)}

@@ -1,0 +1,211 @@
+"""Training configs: TOML files read into frozen dataclasses, unknown keys refused.
+
+An SFT config (``gsr-sym train sft --config C``)::
+
+    out = "results/sft"
+    [model]            # source = "scratch" (built from [model.scratch]), "smollm2", "hf:<dir>" or a hub name
+    source = "scratch"
+    [model.scratch]
+    architecture = "qwen3"
+    hidden_size = 128
+    [lora]             # leave the table out for full fine-tuning
+    r = 8
+    alpha = 32
+    [data]
+    folders = ["results/experiment/data"]
+    kinds = ["planning"]
+    [train]
+    learning_rate = 1e-4
+    ...
+
+A GRPO config (``gsr-sym train grpo --config C``) names the SFT checkpoint in ``init`` and the
+rewards with their weights in ``[rewards]``.  See ``configs/`` and docs/training.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+from gsr_sym._suggest import did_you_mean
+from gsr_sym.train.errors import TrainError
+
+
+@dataclass(frozen=True, slots=True)
+class ScratchModel:
+    """A small decoder built from a config, with a tokenizer trained on the run's data."""
+
+    architecture: str = "qwen3"  # "qwen3" or "llama"
+    hidden_size: int = 128
+    layers: int = 4
+    heads: int = 4
+    kv_heads: int = 2
+    intermediate_size: int = 384
+    vocab_size: int = 1024
+    max_position: int = 2048
+
+
+@dataclass(frozen=True, slots=True)
+class ModelSpec:
+    source: str = "scratch"
+    scratch: ScratchModel = field(default_factory=ScratchModel)
+    #: "float32" on CPU; "bfloat16" on a GPU (the paper's precision)
+    dtype: str = "float32"
+
+
+@dataclass(frozen=True, slots=True)
+class LoraSpec:
+    r: int = 8
+    alpha: int = 32
+    dropout: float = 0.05
+    target_modules: str = "all-linear"
+
+
+@dataclass(frozen=True, slots=True)
+class DataSpec:
+    #: data-engine folders (``gsr-sym datagen --out``); their ``shards/*.jsonl`` are read
+    folders: tuple[str, ...] = ()
+    #: sample kinds to train on (docs/data.md); GRPO uses ``planning`` rows only
+    kinds: tuple[str, ...] = ("planning",)
+    split: str = "train"
+    max_samples: int | None = None
+    seed: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class TrainSpec:
+    learning_rate: float = 1e-4
+    lr_scheduler: str = "cosine"
+    warmup_ratio: float = 0.05
+    epochs: float = 1.0
+    max_steps: int = -1
+    batch_size: int = 4
+    grad_accum: int = 1
+    max_length: int = 2048
+    packing: bool = True
+    #: "assistant" (TRL's assistant_only_loss over the chat template's generation markers) or "all"
+    loss: str = "assistant"
+    weight_decay: float = 0.0
+    seed: int = 0
+    logging_steps: int = 10
+    save_steps: int = 200
+    save_total_limit: int = 2
+    threads: int = 1
+    use_cpu: bool = True
+    bf16: bool = False
+    gradient_checkpointing: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class SFTConfig:
+    out: str = "results/sft"
+    model: ModelSpec = field(default_factory=ModelSpec)
+    lora: LoraSpec | None = None
+    data: DataSpec = field(default_factory=DataSpec)
+    train: TrainSpec = field(default_factory=TrainSpec)
+    #: an ``accelerate launch`` config for multi-GPU runs (docs only: the launcher reads it)
+    accelerate_config: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class GRPOSpec:
+    learning_rate: float = 1e-5
+    lr_scheduler: str = "constant"
+    warmup_ratio: float = 0.0
+    max_steps: int = 100
+    batch_size: int = 8
+    grad_accum: int = 1
+    num_generations: int = 8
+    max_prompt_length: int = 2048
+    max_completion_length: int = 16
+    temperature: float = 1.0
+    #: the KL coefficient (TRL's ``beta``); 0 leaves the reference model out
+    beta: float = 0.0
+    seed: int = 0
+    logging_steps: int = 1
+    save_steps: int = 50
+    save_total_limit: int = 2
+    threads: int = 1
+    use_cpu: bool = True
+    bf16: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class GRPOConfig:
+    out: str = "results/grpo"
+    #: the SFT result to start from (a folder that ``hf:<dir>`` loads)
+    init: str = "results/sft/final"
+    data: DataSpec = field(default_factory=DataSpec)
+    #: reward name -> weight; names from gsr_sym.rewards (step, grounding, termination, total, progress)
+    rewards: dict[str, float] = field(default_factory=lambda: {"step": 1.0, "grounding": 1.0, "termination": 1.0})
+    #: options of the reward functions (alpha, beta, penalty)
+    reward_options: dict[str, float] = field(default_factory=dict)
+    #: LoRA on top of the SFT weights (leave out to update all weights)
+    lora: LoraSpec | None = None
+    train: GRPOSpec = field(default_factory=GRPOSpec)
+    #: held-out planning rows scored before and after (mean total reward), from this split
+    eval_samples: int = 64
+    eval_split: str = "validation"
+
+
+T = TypeVar("T")
+
+
+def _build(cls: type[T], table: Any, where: str) -> T:
+    if not isinstance(table, dict):
+        raise TrainError(f"expected a table, got {type(table).__name__}", where=where)
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    kwargs: dict[str, Any] = {}
+    for key, value in table.items():
+        if key not in fields:
+            raise TrainError(f"unknown key '{key}'{did_you_mean(key, fields)}; known: {', '.join(fields)}",
+                             where=where)
+        f = fields[key]
+        sub = _NESTED.get((cls, key))
+        if sub is not None:
+            kwargs[key] = _build(sub, value, f"{where}.{key}")
+        elif isinstance(value, list):
+            kwargs[key] = tuple(value)
+        else:
+            kwargs[key] = value
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:
+        raise TrainError(str(exc), where=where) from None
+
+
+_NESTED: dict[tuple[type, str], type] = {
+    (SFTConfig, "model"): ModelSpec, (SFTConfig, "lora"): LoraSpec, (SFTConfig, "data"): DataSpec,
+    (SFTConfig, "train"): TrainSpec, (ModelSpec, "scratch"): ScratchModel,
+    (GRPOConfig, "data"): DataSpec, (GRPOConfig, "lora"): LoraSpec, (GRPOConfig, "train"): GRPOSpec,
+}
+
+
+def _read(path: str | Path) -> dict[str, Any]:
+    p = Path(path)
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise TrainError(f"cannot read the config: {exc.strerror}", where=str(p)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise TrainError(f"not TOML: {exc}", where=str(p)) from None
+
+
+def load_sft(path: str | Path, **overrides: Any) -> SFTConfig:
+    """The SFT config of a TOML file; ``overrides`` replace top-level keys (``out=…``)."""
+    table = _read(path) | overrides
+    return _build(SFTConfig, table, str(path))
+
+
+def load_grpo(path: str | Path, **overrides: Any) -> GRPOConfig:
+    """The GRPO config of a TOML file; ``overrides`` replace top-level keys."""
+    table = _read(path) | overrides
+    return _build(GRPOConfig, table, str(path))
+
+
+def to_dict(cfg: Any) -> dict[str, Any]:
+    """A config as plain data (for the run folder)."""
+    return dataclasses.asdict(cfg)

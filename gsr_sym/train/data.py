@@ -1,0 +1,73 @@
+"""Training rows from data-engine folders: chat samples for SFT, decision points for GRPO.
+
+The data engine (docs/data.md) writes ``shards/part-*.jsonl``; each row has ``messages``
+(system, user, assistant), ``kind``, ``split``, ``scene`` (SG_t as JSON) and ``goal``.
+SFT trains on the messages as they are.  GRPO takes ``planning`` rows: the prompt is the
+system and user turns, and ``scene`` and ``goal`` are the columns the reward functions read
+(docs/rewards.md).
+"""
+
+from __future__ import annotations
+
+import json
+import random
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from gsr_sym.train.config import DataSpec
+from gsr_sym.train.errors import TrainError
+
+
+def _rows(folder: str | Path) -> Iterator[dict[str, Any]]:
+    root = Path(folder)
+    shards = sorted((root / "shards").glob("part-*.jsonl")) if (root / "shards").is_dir() else sorted(
+        root.glob("*.jsonl"))
+    if not shards:
+        raise TrainError("no data-engine shards here (run 'gsr-sym datagen --out DIR' first)", where=str(root))
+    for shard in shards:
+        with open(shard, encoding="utf-8") as f:
+            for line in f:
+                if line.strip():
+                    yield json.loads(line)
+
+
+def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...] | None = None,
+              limit: int | None = None) -> list[dict[str, Any]]:
+    """The rows of ``spec``'s folders of the given split and kinds, shuffled with ``spec.seed``."""
+    if not spec.folders:
+        raise TrainError("data.folders is empty: name at least one data-engine folder", where="data")
+    split = split or spec.split
+    kinds = kinds or spec.kinds
+    rows = [r for folder in spec.folders for r in _rows(folder)
+            if r.get("split") == split and r.get("kind") in kinds]
+    if not rows:
+        raise TrainError(f"no rows of split '{split}' and kinds {list(kinds)}", where=", ".join(spec.folders))
+    rows.sort(key=lambda r: r["id"])  # a stable order before the seeded shuffle: folders may be listed any way
+    random.Random(spec.seed).shuffle(rows)
+    limit = limit if limit is not None else spec.max_samples
+    return rows[:limit] if limit else rows
+
+
+def sft_records(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``{"messages": [...]}`` per row (the conversational format SFTTrainer reads)."""
+    return [{"messages": r["messages"]} for r in rows]
+
+
+def prompt_completion_records(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``{"prompt": [system, user], "completion": [assistant]}``: completion-only loss for a chat
+    template without generation markers."""
+    return [{"prompt": r["messages"][:-1], "completion": r["messages"][-1:]} for r in rows]
+
+
+def grpo_records(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Decision points for GRPO: the prompt turns, and the reward columns ``scene`` and ``goal``."""
+    out = []
+    for r in rows:
+        if r.get("kind") != "planning" or not r.get("goal"):
+            continue
+        out.append({"prompt": r["messages"][:-1], "scene": r["scene"], "goal": r["goal"],
+                    "answer": r["messages"][-1]["content"]})
+    if not out:
+        raise TrainError("no planning rows with a goal for GRPO", where="data")
+    return out
