@@ -1,0 +1,403 @@
+"""Meta-skills: one per domain action, each a sequence of typed waypoints grounded in the current poses.
+
+Waypoint kinds:
+
+- ``base``: move the mobile base (the Panda's stand) to the action's base pose;
+- ``free``: a joint-space motion to a grasp-frame pose (straight line, else RRT*);
+- ``cartesian``: a short straight approach or retreat of the grasp frame;
+- ``gripper``: set the finger opening, and attach (fixed constraint) or detach an object;
+- ``follow_joint``: drive an articulated joint (lid, drawer, door, knob) to a value along its own
+  axis while the hand keeps its grasp on the handle.
+
+Grasps: top-down for things on surfaces and in boxes (symmetric yaws, the one with a valid IK and
+the least wrist rotation wins), from the front (-y) for drawers and appliance doors.  Things wider
+than the Panda's 8 cm opening (boxes) are held by a top contact grasp: the closed fingertips touch
+the lid and the fixed constraint holds the box, as a suction cup would.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from gsr_sym.sim.errors import SimError
+from gsr_sym.sim.urdf import TRAY_WALL, drawer_handle, lid_tab
+from gsr_sym.sim.world import World, container_slots, footprint
+
+Pose3 = tuple[tuple[float, float, float], tuple[float, float, float, float] | None]  # None: keep the hand's
+APPROACH = 0.12      # m above (or in front of) a grasp
+FRONT_APPROACH = 0.08  # m in front of a handle
+FRONT_BASE_ABOVE = 0.15  # m: for a level hand the base stands this much above the target (reach 0.35-0.75 m)
+LIFT = 0.14          # m lifted after a pick
+BASE_REACH = 0.5     # m from the base to a top-down target
+BASE_CLEAR = 0.15    # m from a furniture edge to the base
+TOP_CONTACT = 0.008  # m: grasp frame above the top in a top contact grasp
+MAX_OPENING = 0.08
+GRASP_DEPTH = 0.015  # m: the grasp frame below an item's top
+
+
+@dataclass(frozen=True, slots=True)
+class Waypoint:
+    kind: str                                  # base, free, cartesian, gripper, follow_joint
+    name: str
+    pose: Pose3 | None = None                  # grasp-frame target (free, cartesian)
+    base: tuple[tuple[float, float, float], float] | None = None
+    width: float | None = None                 # gripper opening
+    attach: str | None = None
+    detach: bool = False
+    joint: tuple[str, bool, float] | None = None  # (node, is_knob, target value)
+    touch: frozenset[str] = frozenset()        # nodes the motion may touch
+    yaws: tuple[float, ...] = ()               # alternative grasp yaws (free to a top-down pose)
+    offset: tuple[float, float, float] | None = None  # a cartesian move relative to where the hand is
+    optional: bool = False                     # a failed retreat falls back to a planned tuck
+
+    def to_dict(self) -> dict:
+        d: dict = {"kind": self.kind, "name": self.name}
+        if self.pose is not None:
+            d["pose"] = [round(v, 4) for v in self.pose[0]]
+        if self.base is not None:
+            d["base"] = [round(v, 3) for v in self.base[0]] + [round(self.base[1], 3)]
+        if self.width is not None:
+            d["width"] = self.width
+        if self.attach:
+            d["attach"] = self.attach
+        if self.detach:
+            d["detach"] = True
+        if self.joint is not None:
+            d["joint"] = {"node": self.joint[0], "knob": self.joint[1], "target": self.joint[2]}
+        return d
+
+
+def down(p, yaw: float) -> tuple[float, float, float, float]:
+    return tuple(p.getQuaternionFromEuler((math.pi, 0.0, yaw)))  # type: ignore[return-value]
+
+
+def front(p, roll: float = 0.0) -> tuple[float, float, float, float]:
+    """The grasp frame pointing +y (into a cabinet); fingers close along world z, or x with roll=pi/2."""
+    q = p.getQuaternionFromEuler((-math.pi / 2, 0.0, 0.0))
+    _, r = p.multiplyTransforms((0, 0, 0), q, (0, 0, 0), p.getQuaternionFromEuler((0, 0, roll)))
+    return tuple(r)  # type: ignore[return-value]
+
+
+# -- where the base stands -------------------------------------------------------------
+
+def _furniture_of(world: World, node: str) -> str | None:
+    g = world.graph
+    cur: str | None = node
+    seen = set()
+    while cur is not None and cur not in seen:
+        seen.add(cur)
+        if world.kinds.get(cur) in ("furniture", "cabinet", "appliance"):
+            return cur
+        if world.kinds.get(cur) == "drawer":
+            return g.parent_of(cur)
+        sup = g.support_of(cur)
+        cur = sup.target if sup is not None else None
+    return None
+
+
+def base_for_top(world: World, target: tuple[float, float, float], furniture: str | None) -> tuple[tuple, float]:
+    """The base pose for a top-down target: beside the furniture's nearer long edge."""
+    tx, ty, tz = target
+    if furniture is not None and furniture in world.bodies:
+        lo, hi = world.aabb(furniture)
+    else:
+        lo, hi = (tx - 0.1, ty - 0.1, 0.0), (tx + 0.1, ty + 0.1, tz)
+    cy = (lo[1] + hi[1]) / 2
+    if ty <= cy:
+        y = min(ty - BASE_REACH, lo[1] - BASE_CLEAR)
+        yaw = math.pi / 2
+    else:
+        y = max(ty + BASE_REACH, hi[1] + BASE_CLEAR)
+        yaw = -math.pi / 2
+    z = max(0.0, hi[2] - 0.05) if furniture is not None else max(0.0, tz - 0.1)
+    return (tx, y, z), yaw
+
+
+def base_for_front(world: World, target: tuple[float, float, float], front_y: float,
+                   offset: float = 0.62) -> tuple[tuple, float]:
+    tx, ty, tz = target
+    return (tx, front_y - offset, max(0.0, tz + FRONT_BASE_ABOVE)), math.pi / 2
+
+
+# -- grasps ------------------------------------------------------------------------------
+
+def _top_grasp(world: World, node: str) -> tuple[tuple[float, float, float], float, float, bool]:
+    """(grasp point, finger opening, closed width, top-contact?) of a top-down grasp of ``node``."""
+    lo, hi = world.aabb(node) if world.kinds[node] == "item" else world.shell(node)
+    if world.kinds[node] != "item":
+        lo, hi = world.aabb(node)
+    cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+    w = min(hi[0] - lo[0], hi[1] - lo[1])
+    h = hi[2] - lo[2]
+    if w > MAX_OPENING - 0.02:
+        return (cx, cy, hi[2] + TOP_CONTACT), 0.0, 0.0, True
+    z = max(hi[2] - GRASP_DEPTH, lo[2] + h / 2)
+    return (cx, cy, z), min(MAX_OPENING, w + 0.03), max(0.0, w - 0.004), False
+
+
+def _yaws(world: World, node: str) -> tuple[float, ...]:
+    """Symmetric top-down yaws of a box-shaped object, least wrist rotation first."""
+    _, orn = world.pose(node)
+    yaw = world.p.getEulerFromQuaternion(orn)[2]
+    base_yaw = world.base_pose[1]
+    cands = [yaw + k * math.pi / 2 for k in range(4)]
+    # the wrist's neutral yaw for a top-down grasp is the base's yaw
+    def cost(a: float) -> float:
+        d = (a - base_yaw + math.pi) % (2 * math.pi) - math.pi
+        return abs(d)
+    return tuple(sorted(cands, key=cost))
+
+
+def _raise(pose: Pose3, dz: float) -> Pose3:
+    (x, y, z), o = pose
+    return (x, y, z + dz), o
+
+
+def _shift_y(pose: Pose3, dy: float) -> Pose3:
+    (x, y, z), o = pose
+    return (x, y + dy, z), o
+
+
+# -- the skills ------------------------------------------------------------------------------
+
+def pick(world: World, obj: str, source: str | None) -> list[Waypoint]:
+    p = world.p
+    in_drawer = source is not None and world.kinds.get(source) == "drawer"
+    touch = frozenset({obj} | ({source} if source else set()))
+    if in_drawer:
+        lo, hi = world.aabb(obj)
+        slo, _ = world.shell(source)  # type: ignore[arg-type]
+        c = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2)
+        w = hi[0] - lo[0]
+        o = front(p, math.pi / 2)
+        z_enter = slo[2] + TRAY_WALL + 0.03 + (hi[2] - lo[2]) / 2
+        out_y = slo[1] - 0.04
+        front_y = world.shell(world.graph.parent_of(source) or source)[0][1]  # type: ignore[arg-type]
+        base = base_for_front(world, (c[0], c[1], z_enter), front_y, offset=0.75)
+        return [Waypoint("base", "base", base=base),
+                Waypoint("gripper", "open", width=min(MAX_OPENING, w + 0.03)),
+                Waypoint("free", "pregrasp", pose=((c[0], out_y, z_enter), o)),
+                Waypoint("cartesian", "over", pose=((c[0], c[1], z_enter), o), touch=touch),
+                Waypoint("cartesian", "grasp", pose=(c, o), touch=touch),
+                Waypoint("gripper", "close", width=max(0.0, w - 0.004), attach=obj, touch=touch),
+                Waypoint("cartesian", "lift", pose=((c[0], c[1], z_enter), o), touch=touch),
+                Waypoint("cartesian", "retreat", pose=((c[0], out_y, z_enter), o), touch=touch)]
+    point, opening, closed, contact = _top_grasp(world, obj)
+    yaws = _yaws(world, obj)
+    base = base_for_top(world, point, _furniture_of(world, obj))
+    pose = (point, down(p, yaws[0]))
+    return [Waypoint("base", "base", base=base),
+            Waypoint("gripper", "open", width=opening if not contact else 0.0),
+            Waypoint("free", "pregrasp", pose=_raise(pose, APPROACH), yaws=yaws),
+            Waypoint("cartesian", "grasp", pose=(point, None), touch=touch),
+            Waypoint("gripper", "close", width=closed, attach=obj, touch=touch),
+            Waypoint("cartesian", "lift", pose=(_raise(pose, LIFT)[0], None), touch=touch)]
+
+
+def _held_extent(world: World) -> tuple[float, float, float, float]:
+    """(bottom below the grasp frame, half x, half y, height) of the held object as it hangs now."""
+    g = world.grasp
+    assert g is not None
+    lo, hi = world.aabb(g.node)
+    ep, _ = world.ee()
+    return ep[2] - lo[2], (hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2, hi[2] - lo[2]
+
+
+def free_spot(world: World, surface: str, obj: str, near: tuple[float, float]) -> tuple[float, float]:
+    """A free place on a furniture top for ``obj``, nearest ``near``."""
+    lo, hi = world.aabb(surface)
+    fx, fy = footprint(obj, world.sizes, world.kinds)
+    others = []
+    for n, b in world.bodies.items():
+        if n in (obj, surface) or world.kinds[n] in ("floor",) or b in world.fixed and world.kinds[n] != "drawer":
+            continue
+        olo, ohi = world.aabb(n)
+        if olo[2] > hi[2] + 0.3 or ohi[2] < hi[2] - 0.01:
+            continue
+        others.append((olo, ohi))
+    best = None
+    step = 0.02
+    nx = int((hi[0] - lo[0]) / step)
+    ny = int((hi[1] - lo[1]) / step)
+    for i in range(nx + 1):
+        x = lo[0] + i * step
+        if x - fx / 2 < lo[0] + 0.02 or x + fx / 2 > hi[0] - 0.02:
+            continue
+        for j in range(ny + 1):
+            y = lo[1] + j * step
+            if y - fy / 2 < lo[1] + 0.02 or y + fy / 2 > hi[1] - 0.02:
+                continue
+            if any(x + fx / 2 > olo[0] - 0.0 and x - fx / 2 < ohi[0] and y + fy / 2 > olo[1] and y - fy / 2 < ohi[1]
+                   for olo, ohi in others):
+                continue
+            d = math.dist((x, y), near)
+            if best is None or d < best[0]:
+                best = (d, x, y)
+    if best is None:
+        raise SimError(f"no free place on {surface} for {obj}")
+    return best[1], best[2]
+
+
+def place(world: World, target: str, relation: str) -> list[Waypoint]:
+    """place on ``target`` (relation ``ontop``) or inside it (``inside``)."""
+    p = world.p
+    g = world.grasp
+    if g is None:
+        raise SimError("place: the hand is empty")
+    obj = g.node
+    below, hx, hy, height = _held_extent(world)
+    _, eo = world.ee()
+    touch = frozenset({obj, target})
+    kind = world.kinds[target]
+    if relation == "inside" and kind == "drawer":
+        # into an open drawer from the front, at the first free slot of its exposed part
+        cab = world.graph.parent_of(target) or target
+        lo, hi = world.shell(target)
+        front_y = world.shell(cab)[0][1]
+        x, y = _slot(world, target, exposed=True)
+        # in over the tray's front wall, under the drawer above, and let go there: the hand never
+        # goes down among the things already in the drawer (a drop of about 7 cm)
+        o = front(p, math.pi / 2)
+        z_enter = lo[2] + TRAY_WALL + 0.02 + _below_in(world, o)
+        out_y = lo[1] - 0.04
+        base = base_for_front(world, (x, y, z_enter), front_y, offset=0.75)
+        return [Waypoint("base", "base", base=base),
+                Waypoint("free", "preplace", pose=((x, out_y, z_enter), o)),
+                Waypoint("cartesian", "over", pose=((x, y, z_enter), o), touch=touch),
+                Waypoint("gripper", "release", width=MAX_OPENING, detach=True, touch=touch),
+                Waypoint("cartesian", "retreat", pose=((x, out_y, z_enter), o), touch=touch, optional=True)]
+    if relation == "inside":
+        lo, hi = world.shell(target)
+        x, y = _slot(world, target)
+        z = lo[2] + 0.01 + below + 0.008
+        top = hi[2]
+    elif kind in ("furniture", "cabinet"):
+        lo, hi = world.aabb(target)
+        ep, _ = world.ee()
+        x, y = free_spot(world, target, obj, (ep[0], ep[1]))
+        z = hi[2] + below + 0.006
+        top = hi[2]
+    else:
+        lo, hi = world.aabb(target)
+        x, y = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+        z = hi[2] + below + 0.006
+        top = hi[2]
+    level = _level(p, eo)
+    r = p.getMatrixFromQuaternion(eo)
+    yaw = math.atan2(r[3], r[0])
+    yaws = tuple(sorted((yaw + k * math.pi / 2 for k in range(4)), key=lambda a: abs(a - yaw)))
+    base = base_for_top(world, (x, y, z), _furniture_of(world, target))
+    above = max(z + APPROACH, top + below + 0.06)
+    return [Waypoint("base", "base", base=base),
+            Waypoint("free", "preplace", pose=((x, y, above), level), yaws=yaws),
+            Waypoint("cartesian", "place", pose=((x, y, z), None), touch=touch),
+            Waypoint("gripper", "release", width=MAX_OPENING if world.sizes[obj][0] < MAX_OPENING else 0.0,
+                     detach=True, touch=touch),
+            Waypoint("cartesian", "retreat", pose=((x, y, above), None), touch=touch)]
+
+
+def urdf_wall() -> float:
+    from gsr_sym.sim.urdf import WALL
+
+    return WALL
+
+
+def _below_in(world: World, orn) -> float:
+    """How far the held object's bottom hangs below the grasp frame when the hand has ``orn``."""
+    g = world.grasp
+    assert g is not None
+    p = world.p
+    pos, o = p.multiplyTransforms((0, 0, 0), orn, g.rel_pos, g.rel_orn)
+    sx, sy, sz = world.sizes[g.node]
+    m = p.getMatrixFromQuaternion(o)
+    half_z = abs(m[6]) * sx / 2 + abs(m[7]) * sy / 2 + abs(m[8]) * sz / 2
+    return half_z - pos[2]
+
+
+def _level(p, orn) -> tuple[float, float, float, float]:
+    """The top-down orientation with the same yaw as ``orn`` (a held object goes down upright)."""
+    r = p.getMatrixFromQuaternion(orn)
+    # the grasp frame's x axis projected on the floor gives its yaw
+    yaw = math.atan2(r[3], r[0])
+    return tuple(p.getQuaternionFromEuler((math.pi, 0.0, yaw)))  # type: ignore[return-value]
+
+
+def _slot(world: World, container: str, *, exposed: bool = False) -> tuple[float, float]:
+    """The first container slot whose cell no content occupies (world x, y)."""
+    lo, hi = world.shell(container)
+    cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+    slots = container_slots(None, container, world.kinds, world.sizes)
+    contents = []
+    for n in world.bodies:
+        if n == container or world.kinds[n] != "item" or (world.grasp and world.grasp.node == n):
+            continue
+        olo, ohi = world.aabb(n)
+        if olo[0] < hi[0] and ohi[0] > lo[0] and olo[1] < hi[1] and ohi[1] > lo[1] and olo[2] < hi[2] and ohi[2] > lo[2]:
+            contents.append(((olo[0] + ohi[0]) / 2, (olo[1] + ohi[1]) / 2))
+    order = sorted(slots, key=lambda s: (s[1], s[0])) if exposed else slots
+    for sx, sy in order:
+        x, y = cx + sx, cy + sy
+        if exposed:
+            cab = world.graph.parent_of(container) or container
+            if y > world.shell(cab)[0][1] - 0.06:
+                continue
+        if all(abs(x - ox) > 0.06 or abs(y - oy) > 0.06 for ox, oy in contents):
+            return x, y
+    raise SimError(f"no free slot in {container}")
+
+
+def _handle_pose(world: World, node: str, knob: bool) -> tuple[Pose3, str]:
+    """The grasp of an articulated joint's handle and the approach ('top' or 'front')."""
+    p = world.p
+    art = (world.knobs if knob else world.joints)[node]
+    lo, hi = p.getAABB(art.body, art.link)
+    if art.role == "lid":
+        # the handle tab at the lid's free edge: on the box's -y side when closed, on top when open
+        ls = p.getLinkState(art.body, art.link, computeForwardKinematics=True)
+        tab, _ = p.multiplyTransforms(ls[4], ls[5], lid_tab(world.sizes[node]), (0, 0, 0, 1))
+        _, body_orn = p.getBasePositionAndOrientation(art.body)
+        yaw = p.getEulerFromQuaternion(body_orn)[2]
+        return ((tab[0], tab[1], tab[2] + 0.004), down(p, yaw)), "top"
+    if art.role == "drawer":
+        cab = world.graph.parent_of(node) or node
+        parts = world.graph.node(cab).parts
+        ls = p.getLinkState(art.body, art.link, computeForwardKinematics=True)
+        pos, _ = p.multiplyTransforms(ls[4], ls[5], drawer_handle(world.sizes[cab], len(parts), parts.index(node)),
+                                      (0, 0, 0, 1))
+        return (tuple(pos), front(p, math.pi / 2)), "front"  # a vertical bar: the fingers close along x
+    if art.role == "door":
+        return ((hi[0] - 0.03, lo[1] + 0.02, (lo[2] + hi[2]) / 2), front(p, math.pi / 2)), "front"
+    return (((lo[0] + hi[0]) / 2, lo[1] + 0.015, (lo[2] + hi[2]) / 2), front(p, math.pi / 2)), "front"
+
+
+def articulate(world: World, node: str, *, knob: bool, target: float) -> list[Waypoint]:
+    """open / close (lid, drawer, door) or turn on / off (knob): grasp the handle, follow the joint."""
+    p = world.p
+    pose, approach = _handle_pose(world, node, knob)
+    art = (world.knobs if knob else world.joints)[node]
+    owner = world.graph.parent_of(node) or node
+    touch = frozenset({node, owner})
+    if approach == "top":
+        base = base_for_top(world, pose[0], _furniture_of(world, node))
+        pre = _raise(pose, APPROACH)
+        back = (0.0, 0.0, APPROACH)
+    else:
+        front_y = world.shell(owner)[0][1]
+        lo, hi = p.getAABB(art.body, art.link)
+        # the base stands so that the handle's whole travel stays 0.3-0.75 m ahead of it
+        travel = art.open_value if art.role == "drawer" else 0.0
+        closed_y = pose[0][1] + (travel if world.joint_value(node, knob=knob) > travel / 2 else 0.0)
+        offset = (0.70 if target > 0 else 0.74) if art.role == "drawer" else 0.55
+        base = base_for_front(world, pose[0], closed_y, offset=offset)
+        pre = _shift_y(pose, -FRONT_APPROACH)
+        back = (0.0, -0.05, 0.0)
+    width = 0.028 if art.role in ("knob", "lid") else 0.019
+    return [Waypoint("base", "base", base=base),
+            Waypoint("gripper", "open", width=MAX_OPENING),
+            Waypoint("free", "prehandle", pose=pre),
+            Waypoint("cartesian", "handle", pose=pose, touch=touch),
+            Waypoint("gripper", "grip", width=width, touch=touch),
+            Waypoint("follow_joint", "follow", joint=(node, knob, target), touch=touch),
+            Waypoint("gripper", "ungrip", width=MAX_OPENING, touch=touch),
+            Waypoint("cartesian", "retreat", offset=back, touch=touch, optional=True)]

@@ -1,0 +1,574 @@
+"""Scene graph -> pybullet world: a Franka Panda on a mobile base and one body per node.
+
+Layout (the physics re-places the graph, keeping its structure; docs/physics.md):
+
+- the table stands at the origin (widened where its top-level things need more room); a cabinet
+  stands at ``x = table edge + 0.55``, facing -y; other furniture further along +x;
+- things on a furniture surface are packed in rows on it, with room for the fingers between them
+  (seeded shuffle of their order); stacks go straight up; contents sit in grid slots of their
+  container's free volume; drawers and lids start at the graph's open/closed state;
+- graspable items are scale models that fit the Panda's 8 cm opening (at most 5 cm across, 8 cm
+  tall); boxes are 1.5x their nominal footprint so nine items fit; furniture keeps its size.
+
+The Panda stands on an invisible mobile base that :meth:`World.set_base` moves between actions.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gsr_sym.scene_graph import SceneGraph
+from gsr_sym.sim import urdf
+from gsr_sym.sim.errors import SimError, require_sim
+
+RGB = {"red": (0.85, 0.15, 0.15), "yellow": (0.95, 0.85, 0.2), "blue": (0.2, 0.35, 0.9), "green": (0.2, 0.7, 0.25),
+       "white": (0.93, 0.93, 0.93), "black": (0.15, 0.15, 0.15), "purple": (0.55, 0.3, 0.75),
+       "orange": (0.95, 0.55, 0.15), "pink": (0.95, 0.6, 0.75), "brown": (0.55, 0.38, 0.22),
+       "grey": (0.55, 0.55, 0.55), "silver": (0.75, 0.75, 0.78)}
+ITEM_MAX_XY = 0.05
+ITEM_MAX_Z = 0.06
+ITEM_MIN_Z = 0.04
+ITEM_MIN = 0.02
+BOX_HEIGHT = 0.09
+BOX_YAW = math.pi / 2   # a box's lid hinge along its +y edge, the handle tab on the -y side (towards the robot)
+BOX_SCALE = 1.5
+CLEARANCE = 0.08       # free space between packed things (fingers, open lids)
+SLOT = 0.09            # grid pitch of container slots
+PANDA_HOME = (0.0, -1.6, 0.0, -2.6, 0.0, 1.0, 0.785)   # tucked: the hand 5 cm ahead of the base
+ARM_JOINTS = tuple(range(7))
+FINGERS = (9, 10)
+EE_LINK = 11
+TIME_STEP = 1.0 / 240.0
+
+
+@dataclass(frozen=True, slots=True)
+class Articulation:
+    """An articulated joint of a node: the body, joint and link it moves, and its open value."""
+
+    body: int
+    joint: int
+    link: int
+    role: str  # lid, drawer, door or knob
+    open_value: float
+    closed_value: float = 0.0
+
+
+@dataclass(slots=True)
+class Grasp:
+    """The held object: its fixed constraint and the object's pose in the hand frame."""
+
+    node: str
+    body: int
+    constraint: int
+    rel_pos: tuple[float, float, float]
+    rel_orn: tuple[float, float, float, float]
+
+
+@dataclass
+class World:
+    """A built scene: the client, the robot and the node <-> body maps.  Close it when done."""
+
+    client: Any
+    graph: SceneGraph
+    robot: int
+    bodies: dict[str, int]                 # node -> body (a drawer maps to its cabinet)
+    links: dict[str, int]                  # node -> link (-1 = the base; a drawer's tray link)
+    kinds: dict[str, str]                  # node -> floor/furniture/item/box/container/cabinet/drawer/appliance
+    sizes: dict[str, tuple[float, float, float]]
+    joints: dict[str, Articulation]        # node -> its lid, drawer slide or door
+    knobs: dict[str, Articulation]         # appliance -> its switch knob
+    fixed: frozenset[int]
+    seed: int
+    lower: tuple[float, ...] = ()
+    upper: tuple[float, ...] = ()
+    grasp: Grasp | None = None
+    base_pose: tuple[tuple[float, float, float], float] = ((0.0, -1.0, 0.7), 0.0)
+    sim_steps: int = 0
+    _tmp: Any = field(default=None, repr=False)
+
+    # -- basic access ----------------------------------------------------------
+    @property
+    def p(self) -> Any:
+        return self.client
+
+    def node_of(self, body: int, link: int = -1) -> str | None:
+        for nid, b in self.bodies.items():
+            if b == body and self.links.get(nid, -1) == link:
+                return nid
+        for nid, b in self.bodies.items():
+            if b == body and self.links.get(nid, -1) == -1:
+                return nid
+        return None
+
+    def aabb(self, node: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The node's AABB: a drawer's tray link, else the union over the body's links."""
+        b, link = self.bodies[node], self.links.get(node, -1)
+        if link >= 0:
+            lo, hi = self.p.getAABB(b, link)
+            return tuple(lo), tuple(hi)
+        return body_aabb(self.p, b)
+
+    def shell(self, node: str) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The volume that holds a container's contents: a box's walls (its base link), a drawer's tray."""
+        b, link = self.bodies[node], self.links.get(node, -1)
+        lo, hi = self.p.getAABB(b, link)
+        return tuple(lo), tuple(hi)
+
+    def joint_value(self, node: str, *, knob: bool = False) -> float:
+        a = (self.knobs if knob else self.joints)[node]
+        return float(self.p.getJointState(a.body, a.joint)[0])
+
+    def pose(self, node: str) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        b, link = self.bodies[node], self.links.get(node, -1)
+        if link >= 0:
+            s = self.p.getLinkState(b, link, computeForwardKinematics=True)
+            return tuple(s[4]), tuple(s[5])
+        pos, orn = self.p.getBasePositionAndOrientation(b)
+        return tuple(pos), tuple(orn)
+
+    # -- robot -------------------------------------------------------------------
+    def arm(self) -> tuple[float, ...]:
+        return tuple(float(self.p.getJointState(self.robot, j)[0]) for j in ARM_JOINTS)
+
+    def set_arm(self, q: tuple[float, ...] | list[float]) -> None:
+        """Set the arm's joints (and hold them there with stiff position motors)."""
+        for j, v in zip(ARM_JOINTS, q):
+            self.p.resetJointState(self.robot, j, float(v))
+        self.p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), self.p.POSITION_CONTROL,
+                                         targetPositions=[float(v) for v in q], forces=[400.0] * 7)
+        if self.grasp is not None:
+            self.carry()
+
+    def fingers(self) -> float:
+        return sum(float(self.p.getJointState(self.robot, j)[0]) for j in FINGERS)
+
+    def set_fingers(self, width: float) -> None:
+        w = min(max(width, 0.0), 0.08) / 2
+        for j in FINGERS:
+            self.p.resetJointState(self.robot, j, w)
+            self.p.setJointMotorControl2(self.robot, j, self.p.POSITION_CONTROL, targetPosition=w, force=40)
+
+    def ee(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+        s = self.p.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)
+        return tuple(s[4]), tuple(s[5])
+
+    def carry(self) -> None:
+        """Put the held object at its recorded pose in the hand (the constraint holds it there)."""
+        g = self.grasp
+        if g is None:
+            return
+        pos, orn = self.ee()
+        wp, wo = self.p.multiplyTransforms(pos, orn, g.rel_pos, g.rel_orn)
+        self.p.resetBasePositionAndOrientation(g.body, wp, wo)
+        self.p.resetBaseVelocity(g.body, [0, 0, 0], [0, 0, 0])
+
+    def set_base(self, position: tuple[float, float, float], yaw: float) -> None:
+        """Move the mobile base (the arm's joints and the held object come along)."""
+        self.p.resetBasePositionAndOrientation(self.robot, position, self.p.getQuaternionFromEuler((0, 0, yaw)))
+        self.base_pose = (tuple(position), yaw)  # type: ignore[assignment]
+        self.carry()
+
+    def attach(self, node: str) -> None:
+        """Hold ``node`` with a fixed constraint at its current pose relative to the hand."""
+        if self.grasp is not None:
+            raise SimError(f"already holding {self.grasp.node}")
+        body = self.bodies[node]
+        hp, ho = self.ee()
+        op, oo = self.p.getBasePositionAndOrientation(body)
+        ip, io = self.p.invertTransform(hp, ho)
+        rp, ro = self.p.multiplyTransforms(ip, io, op, oo)
+        cid = self.p.createConstraint(self.robot, EE_LINK, body, -1, self.p.JOINT_FIXED, [0, 0, 0], rp, [0, 0, 0],
+                                      parentFrameOrientation=ro)
+        self.p.changeConstraint(cid, maxForce=500)
+        self.grasp = Grasp(node, body, cid, tuple(rp), tuple(ro))  # type: ignore[arg-type]
+
+    def detach(self) -> str | None:
+        g = self.grasp
+        if g is None:
+            return None
+        self.p.removeConstraint(g.constraint)
+        self.p.resetBaseVelocity(g.body, [0, 0, 0], [0, 0, 0])
+        self.grasp = None
+        return g.node
+
+    # -- simulation -------------------------------------------------------------
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            if self.grasp is not None:
+                self.carry()
+            self.p.stepSimulation()
+        self.sim_steps += n
+
+    def settle(self, steps: int = 120) -> None:
+        self.step(steps)
+
+    def close(self) -> None:
+        try:
+            self.p.disconnect()
+        except Exception:  # noqa: BLE001 - already closed
+            pass
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def body_aabb(p: Any, body: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    lo, hi = (list(v) for v in p.getAABB(body, -1))
+    for j in range(p.getNumJoints(body)):
+        a, b = p.getAABB(body, j)
+        lo = [min(x, y) for x, y in zip(lo, a)]
+        hi = [max(x, y) for x, y in zip(hi, b)]
+    return tuple(lo), tuple(hi)
+
+
+# -- sizes and kinds -------------------------------------------------------------------
+
+def _asset_of(node: Any) -> Any:
+    from gsr_sym.bench.assets import catalogue
+
+    cat = catalogue()
+    name = node.attributes.get("asset")
+    if isinstance(name, str) and name in cat:
+        return cat[name]
+    for a in cat.values():  # a graph from elsewhere: the first asset of the node's category
+        if a.category == node.category:
+            return a
+    return None
+
+
+def _kind(node: Any, category: Any, graph: SceneGraph) -> str:
+    if node.category == "floor":
+        return "floor"
+    if node.category == "drawer":
+        return "drawer"
+    if graph.parent_of(node.id) is not None:
+        return "part"  # a part without a physics model of its own (a lid node)
+    if node.parts:
+        return "cabinet"
+    if category.kind == "appliance":
+        return "appliance"
+    if category.kind == "furniture":
+        return "furniture"
+    if category.kind == "box":
+        return "box"
+    if category.container:
+        return "container"
+    return "item"
+
+
+def physics_size(node: Any, kind: str) -> tuple[float, float, float]:
+    """The size a node gets in the physics (see the module doc)."""
+    asset = _asset_of(node)
+    if asset is not None:
+        size = asset.size
+    elif node.aabb is not None:
+        size = tuple(h - l for l, h in zip(node.aabb.min, node.aabb.max))
+    else:
+        size = (0.05, 0.05, 0.05)
+    sx, sy, sz = size
+    if kind == "item":
+        return (min(max(sx, ITEM_MIN), ITEM_MAX_XY), min(max(sy, ITEM_MIN), ITEM_MAX_XY),
+                min(max(sz, ITEM_MIN_Z), ITEM_MAX_Z))
+    if kind in ("box", "container"):
+        return (max(sx * BOX_SCALE, 0.2), max(sy * BOX_SCALE, 0.2), BOX_HEIGHT)
+    return (sx, sy, sz)
+
+
+def _rgba(node: Any) -> tuple[float, float, float, float]:
+    return (*RGB.get((node.color or "").lower(), (0.7, 0.7, 0.7)), 1.0)
+
+
+# -- building --------------------------------------------------------------------------
+
+def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: bool = False) -> World:
+    """Build ``graph`` in a new pybullet client (DIRECT, or the GUI) and let it settle.
+
+    Raises:
+        SimUnavailable: pybullet or OMPL is not installed.
+        SimError: the graph has a relation the physics cannot lay out.
+    """
+    require_sim()
+    import pybullet
+    import pybullet_data
+    from pybullet_utils.bullet_client import BulletClient
+
+    from gsr_sym.resources import resolve_domain
+
+    tax = resolve_domain("gsr").taxonomy
+    client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+    p = client
+    p.setAdditionalSearchPath(pybullet_data.getDataPath())
+    p.setGravity(0, 0, -9.81)
+    p.setTimeStep(TIME_STEP)
+    p.setPhysicsEngineParameter(numSolverIterations=60, deterministicOverlappingPairs=1)
+    tmp = tempfile.TemporaryDirectory(prefix="gsr-sim-")
+    rng = random.Random(f"gsr-sim/{seed}")
+
+    kinds: dict[str, str] = {}
+    cats = {}
+    for n in graph.nodes:
+        cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
+        kinds[n.id] = _kind(n, cats[n.id], graph)
+    sizes = {n.id: physics_size(n, kinds[n.id]) for n in graph.nodes if kinds[n.id] not in ("floor", "drawer", "part")}
+    support = {e.source: (e.relation, e.target) for e in graph.edges if e.relation in ("ontop", "inside")}
+    world = World(p, graph, -1, {}, {}, kinds, sizes, {}, {}, frozenset(), seed, _tmp=tmp)
+
+    # the ground: the floor node where there is one
+    ground = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=[3, 3, 0.005]),
+                               p.createVisualShape(p.GEOM_BOX, halfExtents=[3, 3, 0.005], rgbaColor=[0.85, 0.85, 0.8, 1]),
+                               basePosition=[0, 0, -0.005])
+    fixed = {ground}
+    for n in graph.nodes:
+        if kinds[n.id] == "floor":
+            world.bodies[n.id] = ground
+
+    # furniture along +x from the table; things standing on the ground after it
+    on_surface: dict[str, list[str]] = {}
+    for nid, (rel, sup) in support.items():
+        if rel == "ontop" and kinds.get(sup) in ("furniture", "cabinet") and kinds[nid] not in ("floor", "drawer"):
+            on_surface.setdefault(sup, []).append(nid)
+    placed: dict[str, tuple[float, float, float, float]] = {}  # node -> (x, y, z_bottom, yaw)
+    furniture = [n.id for n in graph.nodes if kinds[n.id] in ("furniture", "cabinet")]
+    furniture.sort(key=lambda f: (graph.node(f).category != "table", f))
+    grounded = [n.id for n in graph.nodes if kinds[n.id] not in ("floor", "drawer", "furniture", "cabinet", "part")
+                and (n.id not in support or kinds.get(support[n.id][1]) == "floor")]
+    x_next = 0.0
+    for k, fid in enumerate(furniture + grounded):
+        sx, sy, sz = sizes[fid]
+        if kinds[fid] == "furniture" and on_surface.get(fid):
+            sx, sy = _surface_size(on_surface[fid], sizes, kinds, sx, sy, rng)
+            sizes[fid] = (sx, sy, sz)
+        x = 0.0 if k == 0 else x_next + 0.55 + sx / 2
+        placed[fid] = (x, 0.0, 0.0, 0.0)
+        x_next = x + sx / 2
+
+    # things on furniture surfaces: packed rows
+    for fid, things in on_surface.items():
+        if fid not in placed:
+            continue
+        fx, fy, fz, _ = placed[fid]
+        fsx, fsy, fsz = sizes[fid]
+        spots = _pack(things, sizes, kinds, fsx, fsy, rng)
+        if spots is None:
+            raise SimError(f"the things on {fid} do not fit on it", where=f"node '{fid}'")
+        for nid, (x, y) in spots.items():
+            placed[nid] = (fx + x, fy + y, fz + fsz, BOX_YAW if kinds[nid] == "box" else 0.0)
+
+    # stacks and contents, breadth first
+    pending = [nid for nid in support if nid not in placed and kinds[nid] not in ("floor", "drawer", "part")]
+    slots: dict[str, int] = {}
+    guard = 0
+    while pending and guard < 10_000:
+        guard += 1
+        nid = pending.pop(0)
+        rel, sup = support[nid]
+        if sup not in placed and kinds.get(sup) != "drawer":
+            pending.append(nid)
+            continue
+        if kinds.get(sup) == "drawer":
+            cab = graph.parent_of(sup)
+            if cab not in placed:
+                pending.append(nid)
+                continue
+        if rel == "ontop":
+            x, y, z0, _ = placed[sup]
+            placed[nid] = (x, y, z0 + sizes[sup][2], BOX_YAW if kinds[nid] == "box" else 0.0)
+        else:
+            k = slots.get(sup, 0)
+            slots[sup] = k + 1
+            placed[nid] = _slot_pose(sup, k, placed, sizes, kinds, graph)
+    if pending:
+        raise SimError("cannot lay out: " + ", ".join(pending))
+
+    # create the bodies
+    tmpdir = Path(tmp.name)
+    order = sorted(placed, key=lambda n: placed[n][2])
+    for nid in order:
+        node = graph.node(nid)
+        x, y, z0, yaw = placed[nid]
+        sx, sy, sz = sizes[nid]
+        kind = kinds[nid]
+        pos = [x, y, z0 + sz / 2]
+        orn = p.getQuaternionFromEuler((0, 0, yaw))
+        rgba = _rgba(node)
+        if kind in ("furniture",):
+            body = _solid(p, (sx, sy, sz), rgba, pos, mass=0.0) if node.category != "table" else _table(p, sizes[nid], rgba, pos)
+            fixed.add(body)
+        elif kind == "item":
+            body = _solid(p, (sx, sy, sz), rgba, pos, mass=0.1)
+            p.changeDynamics(body, -1, lateralFriction=0.9)
+        else:
+            if kind in ("box", "container"):
+                text, specs = urdf.box_urdf((sx, sy, sz), rgba, lid=cats[nid].openable)
+                fixed_base = False
+            elif kind == "cabinet":
+                names = node.parts
+                text, specs = urdf.cabinet_urdf((sx, sy, sz), len(names), rgba, names)
+                fixed_base = True
+            elif kind == "appliance":
+                text, specs = urdf.appliance_urdf((sx, sy, sz), rgba, door=cats[nid].openable,
+                                                  knob=cats[nid].switchable)
+                fixed_base = True
+            else:
+                raise SimError(f"no physics model for a {node.category}", where=f"node '{nid}'")
+            path = tmpdir / f"{nid}.urdf"
+            path.write_text(text.replace("><", ">\n<"), encoding="utf-8")  # pybullet's reader chokes on long lines
+            body = p.loadURDF(str(path), pos, orn, useFixedBase=fixed_base)
+            if fixed_base:
+                fixed.add(body)
+            jmap = {p.getJointInfo(body, j)[1].decode(): j for j in range(p.getNumJoints(body))}
+            for i, spec in enumerate(specs):
+                j = jmap[spec.name]
+                if spec.role == "drawer":
+                    part = node.parts[i]
+                    owner = part
+                    world.bodies[part] = body
+                    world.links[part] = j
+                elif spec.role == "knob":
+                    owner = nid
+                else:
+                    owner = nid
+                art = Articulation(body, j, j, spec.role, spec.open_value)
+                if spec.role == "knob":
+                    world.knobs[owner] = art
+                    on = "on" in node.states
+                    p.resetJointState(body, j, spec.open_value if on else 0.0)
+                else:
+                    world.joints[owner] = art
+                    is_open = "open" in graph.node(owner).states
+                    p.resetJointState(body, j, spec.open_value if is_open else 0.0)
+                hold_joint(p, art)
+            if kind in ("box", "container"):
+                p.changeDynamics(body, -1, lateralFriction=0.9)
+        world.bodies[nid] = body
+        world.links.setdefault(nid, -1)
+
+    # the robot
+    robot = p.loadURDF("franka_panda/panda.urdf", [0, -1.0, 0.7], useFixedBase=True,
+                       flags=p.URDF_USE_SELF_COLLISION)
+    world.robot = robot
+    lower, upper = [], []
+    for j in ARM_JOINTS:
+        info = p.getJointInfo(robot, j)
+        lower.append(float(info[8]))
+        upper.append(float(info[9]))
+    world.lower, world.upper = tuple(lower), tuple(upper)
+    for j, v in zip(ARM_JOINTS, PANDA_HOME):
+        p.resetJointState(robot, j, v)
+    world.set_arm(PANDA_HOME)
+    world.set_fingers(0.08)
+    world.fixed = frozenset(fixed)
+    world.set_base((0.0, -1.5, 0.7), math.pi / 2)
+    world.settle(settle_steps)
+    return world
+
+
+def hold_joint(p: Any, art: Articulation, force: float = 3.0) -> None:
+    """Joint friction: a zero-velocity motor with a small force keeps lids and drawers where they are."""
+    p.setJointMotorControl2(art.body, art.joint, p.VELOCITY_CONTROL, targetVelocity=0, force=force)
+
+
+def _solid(p: Any, size: tuple[float, float, float], rgba: tuple, pos: list[float], *, mass: float) -> int:
+    he = [s / 2 for s in size]
+    return p.createMultiBody(mass, p.createCollisionShape(p.GEOM_BOX, halfExtents=he),
+                             p.createVisualShape(p.GEOM_BOX, halfExtents=he, rgbaColor=rgba), basePosition=pos)
+
+
+def _table(p: Any, size: tuple[float, float, float], rgba: tuple, pos: list[float]) -> int:
+    """A table top on four legs (one fixed body)."""
+    sx, sy, sz = size
+    t = 0.04
+    shapes = [((0, 0, sz / 2 - t / 2), (sx / 2, sy / 2, t / 2))]
+    for dx in (-1, 1):
+        for dy in (-1, 1):
+            shapes.append(((dx * (sx / 2 - 0.04), dy * (sy / 2 - 0.04), -t / 2), (0.025, 0.025, (sz - t) / 2)))
+    col = p.createCollisionShapeArray([p.GEOM_BOX] * 5, halfExtents=[s[1] for s in shapes],
+                                      collisionFramePositions=[s[0] for s in shapes])
+    vis = p.createVisualShapeArray([p.GEOM_BOX] * 5, halfExtents=[s[1] for s in shapes],
+                                   visualFramePositions=[s[0] for s in shapes], rgbaColors=[rgba] * 5)
+    return p.createMultiBody(0, col, vis, basePosition=pos)
+
+
+def footprint(nid: str, sizes: dict, kinds: dict) -> tuple[float, float]:
+    sx, sy, _ = sizes[nid]
+    extra = 0.08 if kinds[nid] == "box" else 0.0  # an open lid leans past the +y edge
+    return sx + CLEARANCE, sy + CLEARANCE + extra
+
+
+def _pack(things: list[str], sizes: dict, kinds: dict, width: float, depth: float,
+          rng: random.Random) -> dict[str, tuple[float, float]] | None:
+    """Shelf packing of ``things`` on a width x depth top: rows along x; centres relative to the top's centre."""
+    order = list(things)
+    rng.shuffle(order)
+    order.sort(key=lambda n: -footprint(n, sizes, kinds)[1])  # tall rows first (stable: keeps the shuffle)
+    out: dict[str, tuple[float, float]] = {}
+    x, y, row_h = 0.0, 0.0, 0.0
+    margin = 0.02
+    for nid in order:
+        fx, fy = footprint(nid, sizes, kinds)
+        if x + fx > width - 2 * margin + 1e-9:
+            x, y, row_h = 0.0, y + row_h, 0.0
+        if y + fy > depth - 2 * margin + 1e-9:
+            return None
+        out[nid] = (-width / 2 + margin + x + fx / 2,
+                    -depth / 2 + margin + y + fy / 2 - (0.04 if kinds[nid] == "box" else 0.0))
+        x += fx
+        row_h = max(row_h, fy)
+    return out
+
+
+def _surface_size(things: list[str], sizes: dict, kinds: dict, sx: float, sy: float,
+                  rng: random.Random) -> tuple[float, float]:
+    """The smallest widening of a furniture top (in 10 cm steps along x) that holds ``things``."""
+    w = sx
+    for _ in range(20):
+        if _pack(things, sizes, kinds, w, sy, random.Random(0)) is not None:
+            return w, sy
+        w += 0.1
+    return w, sy
+
+
+def container_slots(world_or_sizes: Any, container: str, kinds: dict, sizes: dict) -> list[tuple[float, float]]:
+    """Slot centres of a container relative to its centre (x, y), row by row."""
+    if kinds[container] == "drawer":
+        w = 0.5 - 2 * urdf.PANEL - 0.01 - 2 * urdf.WALL
+        d = 0.45 - urdf.PANEL - 0.01 - 2 * urdf.WALL
+    else:
+        sx, sy, _ = sizes[container]
+        w, d = sx - 2 * urdf.WALL, sy - 2 * urdf.WALL
+    nx, ny = max(1, int(w // SLOT)), max(1, int(d // SLOT))
+    px, py = w / nx, d / ny
+    return [(-w / 2 + px * (i + 0.5), -d / 2 + py * (j + 0.5)) for j in range(ny) for i in range(nx)]
+
+
+def _slot_pose(container: str, k: int, placed: dict, sizes: dict, kinds: dict,
+               graph: SceneGraph) -> tuple[float, float, float, float]:
+    slots = container_slots(None, container, kinds, sizes)
+    if k >= len(slots):
+        raise SimError(f"more than {len(slots)} things inside {container}", where=f"node '{container}'")
+    sx_, sy_ = slots[k]
+    if kinds[container] == "drawer":
+        cab = graph.parent_of(container)
+        assert cab is not None
+        i = graph.node(cab).parts.index(container)
+        cx, cy, cz0, _ = placed[cab]
+        size = sizes[cab]
+        zc, h = urdf.drawer_geometry(size, len(graph.node(cab).parts))[i]
+        d = size[1] - urdf.PANEL - 0.01
+        open_dy = -urdf.DRAWER_OPEN if "open" in graph.node(container).states else 0.0
+        y_centre = cy - size[1] / 2 + d / 2 + open_dy
+        bottom = cz0 + size[2] / 2 + zc - (h - 0.015) / 2 + urdf.WALL
+        return (cx + sx_, y_centre + sy_, bottom + 0.002, 0.0)
+    x, y, z0, _ = placed[container]
+    return (x + sx_, y + sy_, z0 + urdf.WALL + 0.002, 0.0)
