@@ -19,6 +19,12 @@ following Gymnasium's contract to the letter.
   ``valid`` and ``steps``.
 
 An invalid action leaves the true state unchanged and counts as a step.
+
+With ``physics=True`` (needs the ``sim`` extra) the scene is built in pybullet at ``reset``; a
+valid action is executed there (:mod:`gsr_sym.sim`), and the state is the one re-extracted from the
+physics, so when execution and prediction disagree the policy sees the observed graph.  The
+report then also carries ``physics``: the observed ΔSG, whether it agrees with the prediction,
+and the execution log.  Call :meth:`close` to free the physics client.
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ class GSREnv(gym.Env):
     metadata = {"render_modes": ["ansi"]}
 
     def __init__(self, task: Task, *, noise: float = 0.0, max_steps: int | None = None,
-                 optimal_length: int | None = None, render_mode: str | None = None) -> None:
+                 optimal_length: int | None = None, render_mode: str | None = None, physics: bool = False) -> None:
         if render_mode not in (None, "ansi"):
             raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
         if not 0.0 <= noise <= 1.0:
@@ -75,6 +81,12 @@ class GSREnv(gym.Env):
         self._progress = 0.0
         self._noise_rng = random.Random(0)
         self._last: Observation | None = None
+        self.physics = physics
+        self._sim: Any = None  # the physics session (gsr_sym.sim.session.Session) when physics=True
+        if physics:
+            from gsr_sym.sim.errors import require_sim
+
+            require_sim()
 
     # -- helpers ------------------------------------------------------------------
     def _observe(self) -> tuple[dict[str, Any], Observation]:
@@ -93,6 +105,13 @@ class GSREnv(gym.Env):
         super().reset(seed=seed)
         self._noise_rng = random.Random(int(self.np_random.integers(0, 2**63 - 1)))
         self._state = self.verifier.initial
+        if self.physics:
+            from gsr_sym.sim.session import Session
+
+            if self._sim is not None:
+                self._sim.close()
+            self._sim = Session(self.problem, seed=0 if seed is None else seed)
+            self._state = self._sim.state
         self._seen = set(self._state)
         self._steps = 0
         self._progress = self.verifier.score(self._state)[0]
@@ -109,6 +128,9 @@ class GSREnv(gym.Env):
 
     def step(self, action: str | dict):
         res = self.verifier.step(self._state, action, index=self._steps, seen=self._seen)
+        physics = None
+        if self._sim is not None and res.report.valid and res.report.action is not None:
+            res, physics = self._sim.execute(self.verifier, res)
         if res.state is not self._state:
             self._seen |= res.state
         self._state = res.state
@@ -123,7 +145,15 @@ class GSREnv(gym.Env):
         info = {"report": res.report.to_dict(), "valid": res.report.valid, "progress": progress,
                 "success": self._success(), "steps": self._steps, "max_steps": self.max_steps,
                 "graph": view.to_dict()}
+        if physics is not None:
+            info["report"]["physics"] = physics
         return obs, float(reward), bool(terminated), bool(truncated), info
+
+    def close(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+        super().close()
 
     def render(self):
         if self.render_mode == "ansi":

@@ -62,12 +62,21 @@ class Episode:
 
 
 def run_episode(task: str, trial: int, noise: float, policy: str, base_seed: int = 0,
-                max_steps: int | None = None) -> Episode:
-    """One episode of ``policy`` on ``task`` (a frozen task id)."""
+                max_steps: int | None = None, physics: bool = False) -> Episode:
+    """One episode of ``policy`` on ``task`` (a frozen task id); ``physics=True`` executes each
+    valid step in pybullet (the sim extra) and the policy observes the re-extracted graph."""
     from gsr_sym.bench import make
     from gsr_sym.bench.policies import make_policy
 
-    env = make(task, noise=noise, max_steps=max_steps)
+    if physics:
+        from gsr_sym.bench import optimal_lengths
+        from gsr_sym.bench.env import GSREnv
+        from gsr_sym.bench.freeze import load_task
+
+        t = load_task(task)
+        env = GSREnv(t, noise=noise, max_steps=max_steps, optimal_length=optimal_lengths().get(t.id), physics=True)
+    else:
+        env = make(task, noise=noise, max_steps=max_steps)
     pol = make_policy(policy, seed=base_seed + trial)
     obs, info = env.reset(seed=base_seed + trial)
     pol.reset(env.task, obs, info)
@@ -80,6 +89,8 @@ def run_episode(task: str, trial: int, noise: float, policy: str, base_seed: int
         if terminated or truncated:
             ended = terminated
             break
+    if physics:
+        env.close()
     return Episode(task, env.task.cell, trial, noise, policy, info["progress"], info["success"], info["steps"],
                    ended, getattr(pol, "replans", None), tuple(reports))
 
@@ -90,14 +101,20 @@ def _work(args: tuple) -> dict:
 
 def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequence[float] = (0.0,),
               out: str | Path = "results", workers: int | None = None, base_seed: int = 0,
-              resume: bool = True, progress: bool = True, max_steps: int | None = None) -> dict[str, Any]:
-    """Run every (noise, task, trial) episode and write the results folder; returns the summary."""
+              resume: bool = True, progress: bool = True, max_steps: int | None = None,
+              physics: bool = False) -> dict[str, Any]:
+    """Run every (noise, task, trial) episode and write the results folder; returns the summary.
+
+    ``physics=True`` runs each episode in pybullet (see :func:`run_episode`); the settings and the
+    tables say so."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     partial = out / "episodes.partial.jsonl"
     done: dict[tuple, Episode] = {}
     settings = {"policy": policy, "trials": trials, "noise": list(noise), "base_seed": base_seed,
                 "tasks": len(tasks), "max_steps": max_steps}
+    if physics:
+        settings["physics"] = True
     settings_path = out / "settings.json"
     if resume and partial.is_file() and settings_path.is_file() and json.loads(settings_path.read_text()) == settings:
         for line in partial.read_text(encoding="utf-8").splitlines():
@@ -109,8 +126,8 @@ def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequ
     else:
         partial.write_text("")
     write_atomic(settings_path, json.dumps(settings, indent=1) + "\n")
-    todo = [(t, k, r, policy, base_seed, max_steps) for r in noise for t in tasks for k in range(trials)
-            if (r, t, k) not in done]
+    todo = [(t, k, r, policy, base_seed, max_steps) + ((True,) if physics else ()) for r in noise for t in tasks
+            for k in range(trials) if (r, t, k) not in done]
     workers = workers or min(len(todo) or 1, os.cpu_count() or 1)
     bar = _Progress(len(todo) + len(done), len(done), enabled=progress, label=policy)
     with open(partial, "a", encoding="utf-8") as log:
@@ -168,7 +185,7 @@ def markdown_tables(summary: dict[str, Any]) -> str:
     s = summary["settings"]
     cells = summary["cells"]
     noises = sorted({c["noise"] for c in cells.values()})
-    lines = [f"# GSR-Bench: {s['policy']}", "",
+    lines = [f"# GSR-Bench: {s['policy']}" + (" (physics: pybullet)" if s.get("physics") else ""), "",
              f"{s['tasks']} tasks × {s['trials']} trial(s), base seed {s['base_seed']}.", ""]
     for noise in noises:
         lines += [f"## Noise {noise:g}", "", "| suite | level | TP | success | mean steps | episodes |",

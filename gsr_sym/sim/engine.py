@@ -218,7 +218,9 @@ class Engine:
             assert wp.pose is not None
             pos, orn = wp.pose
             options = [orn] if not wp.yaws else [skills.down(w.p, y) for y in wp.yaws]
+            start = w.arm()
             goal = None
+            fallback = None
             why = "no IK"
             for o in options:
                 r = self._ik(pos, o, rest=_rest_for(w, o))
@@ -227,12 +229,15 @@ class Engine:
                 if not checker.valid(r.q):
                     why = "goal in collision: " + "; ".join(checker.last)
                     continue
+                if wp.probe is not None and not self._probe(wp, pos, o, r.q, checker):
+                    fallback = fallback or r.q
+                    continue
                 goal = r.q
                 break
-            w.set_arm(w.arm())
+            goal = goal or fallback
+            w.set_arm(start)  # the collision checks above moved the arm
             if goal is None:
                 raise _Fail("no_ik", f"{wp.name}: {why}")
-            start = w.arm()
             m = motion.plan_free(w, start, goal, checker, seed=self.seed)
             if not m.ok:
                 raise _Fail("no_path", f"{wp.name}: no collision-free path")
@@ -272,6 +277,19 @@ class Engine:
         if wp.kind == "follow_joint":
             return self._follow(wp)
         raise SimError(f"unknown waypoint kind '{wp.kind}'")
+
+    def _probe(self, wp: skills.Waypoint, pos, orn, q, checker: motion.Checker) -> bool:
+        """Whether the grasp (or place) below a candidate pre-pose is reachable and free of collisions."""
+        target = tuple(a + b for a, b in zip(pos, wp.probe))  # type: ignore[arg-type]
+        r = self._ik(target, orn, rest=q, pos_tol=CARTESIAN_TOL[0], rot_tol=CARTESIAN_TOL[1])
+        if r.q is None:
+            return False
+        saved = checker.allowed
+        checker.allowed = saved | self._touch_bodies(wp.probe_touch)
+        try:
+            return checker.valid(r.q)
+        finally:
+            checker.allowed = saved
 
     def _follow(self, wp: skills.Waypoint) -> tuple[str, float, str]:
         """Drive the joint to its target with its motor while the hand keeps hold of the handle."""

@@ -50,6 +50,8 @@ class Waypoint:
     yaws: tuple[float, ...] = ()               # alternative grasp yaws (free to a top-down pose)
     offset: tuple[float, float, float] | None = None  # a cartesian move relative to where the hand is
     optional: bool = False                     # a failed retreat falls back to a planned tuck
+    probe: tuple[float, float, float] | None = None  # a yaw must also reach pose + probe (the grasp below)
+    probe_touch: frozenset[str] = frozenset()  # ... where it may touch these
 
     def to_dict(self) -> dict:
         d: dict = {"kind": self.kind, "name": self.name}
@@ -189,7 +191,8 @@ def pick(world: World, obj: str, source: str | None) -> list[Waypoint]:
     pose = (point, down(p, yaws[0]))
     return [Waypoint("base", "base", base=base),
             Waypoint("gripper", "open", width=opening if not contact else 0.0),
-            Waypoint("free", "pregrasp", pose=_raise(pose, APPROACH), yaws=yaws),
+            Waypoint("free", "pregrasp", pose=_raise(pose, APPROACH), yaws=yaws, probe=(0.0, 0.0, -APPROACH),
+                     probe_touch=touch),
             Waypoint("cartesian", "grasp", pose=(point, None), touch=touch),
             Waypoint("gripper", "close", width=closed, attach=obj, touch=touch),
             Waypoint("cartesian", "lift", pose=(_raise(pose, LIFT)[0], None), touch=touch)]
@@ -290,7 +293,8 @@ def place(world: World, target: str, relation: str) -> list[Waypoint]:
     base = base_for_top(world, (x, y, z), _furniture_of(world, target))
     above = max(z + APPROACH, top + below + 0.06)
     return [Waypoint("base", "base", base=base),
-            Waypoint("free", "preplace", pose=((x, y, above), level), yaws=yaws),
+            Waypoint("free", "preplace", pose=((x, y, above), level), yaws=yaws, probe=(0.0, 0.0, z - above),
+                     probe_touch=touch),
             Waypoint("cartesian", "place", pose=((x, y, z), None), touch=touch),
             Waypoint("gripper", "release", width=MAX_OPENING if world.sizes[obj][0] < MAX_OPENING else 0.0,
                      detach=True, touch=touch),
