@@ -91,13 +91,15 @@ def _run(args: argparse.Namespace) -> int:
     (out / "log.json").write_text(json.dumps({"name": name, "seed": args.seed, **res.to_dict()}, indent=1) + "\n",
                                   encoding="utf-8")
     for s in res.steps:
+        text = " ".join(s.command.split())
+        text = text if len(text) <= 44 else text[:43] + "…"
         if not s.executed:
-            print(f"{s.index:>3}  {s.command:<44} {'END' if s.command == 'END' else 'not executed: ' + s.message}")
+            print(f"{s.index:>3}  {text:<44} {'END' if s.command == 'END' else 'not executed: ' + s.message}")
             continue
         a = s.action
         status = "ok" if a and a.success else f"failed ({a.cause if a else '?'})"
         verdict = "agree" if s.agree else "DISAGREE: " + "; ".join(s.differences)
-        print(f"{s.index:>3}  {s.command:<44} {status:<10} {a.seconds if a else 0:5.2f} s  {verdict}")
+        print(f"{s.index:>3}  {text:<44} {status:<10} {a.seconds if a else 0:5.2f} s  {verdict}")
     done = [s for s in res.steps if s.executed]
     print(f"agreement {sum(1 for s in done if s.agree)}/{len(done)} steps; goal "
           f"{'satisfied' if res.goal_satisfied else 'not satisfied' if res.goal_satisfied is False else 'none'}; "

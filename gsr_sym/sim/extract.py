@@ -14,7 +14,9 @@ For every node, from its AABB, its contacts and its joints:
   support wins; suppressed when Inside holds.
 
 States the physics does not model (full/empty, folded/unfolded) are copied from the source
-graph.  Nodes keep their ids, categories, attributes and parts; poses and AABBs are measured.
+graph, and a source graph's ``beside`` edges hold while neither end has moved more than ``moved``
+from where it was built.  Nodes keep their ids, categories, attributes and parts; poses and AABBs
+are measured.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ class Thresholds:
     door_open: float = 0.35       # rad
     knob_on: float = 0.6          # rad
     gripper_max: float = 0.079    # m: fingers opened this wide hold nothing
+    moved: float = 0.02           # m: a source graph's beside edge holds while neither end moved this far
 
 
 DEFAULT = Thresholds()
@@ -56,6 +59,16 @@ def _overlap(lo1, hi1, lo2, hi2, dims=(0, 1, 2)) -> float:
     for d in dims:
         v *= max(0.0, min(hi1[d], hi2[d]) - max(lo1[d], lo2[d]))
     return v
+
+
+def _still(world: World, node: str, tol: float) -> bool:
+    if node not in world.bodies or node not in world.home:
+        return True
+    if world.grasp is not None and world.grasp.node == node:
+        return False
+    import math
+
+    return math.dist(world.pose(node)[0], world.home[node]) <= tol
 
 
 def extract(world: World, thresholds: Thresholds = DEFAULT) -> SceneGraph:
@@ -106,6 +119,11 @@ def extract(world: World, thresholds: Thresholds = DEFAULT) -> SceneGraph:
                 cand.append((bhi[2], b))
         if cand:
             edges.append(Edge(a, "ontop", max(cand)[1]))
+    # beside is not geometric here (the physics re-lays the scene out): a source graph's beside
+    # edge holds while neither end has moved from where it was built
+    for e in g.edges:
+        if e.relation == "beside" and all(_still(world, n, th.moved) for n in (e.source, e.target)):
+            edges.append(e)
     nodes = []
     for n in g.nodes:
         states = set(n.states & _UNMODELLED)

@@ -89,6 +89,7 @@ class World:
     grasp: Grasp | None = None
     base_pose: tuple[tuple[float, float, float], float] = ((0.0, -1.0, 0.7), 0.0)
     sim_steps: int = 0
+    home: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # positions after building
     _tmp: Any = field(default=None, repr=False)
 
     # -- basic access ----------------------------------------------------------
@@ -471,6 +472,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     world.fixed = frozenset(fixed)
     world.set_base((0.0, -1.5, 0.7), math.pi / 2)
     world.settle(settle_steps)
+    world.home = {n: world.pose(n)[0] for n in world.bodies}
     return world
 
 
