@@ -1,34 +1,135 @@
-"""'Did you mean …?' suggestions for unknown names (ids, actions, predicates)."""
+"""'Did you mean …?' suggestions for unknown names (ids, actions, predicates).
+
+A pool of candidates is indexed once (a sorted list for prefix search and, for
+large pools, a trigram index that shortlists candidates for :mod:`difflib`), so a
+suggestion costs about the same in a scene of 100,000 ids as in one of 10.  On
+pools of up to :data:`SMALL` names the answer is exactly difflib's over the whole
+pool; above that, difflib ranks the :data:`SHORTLIST` candidates that share the
+most rare trigrams with the name.
+"""
 
 from __future__ import annotations
 
+import bisect
 import difflib
+from collections import Counter
 from collections.abc import Iterable
 
+#: Pools up to this size are searched exhaustively.
+SMALL = 2000
+#: Candidates difflib ranks in a large pool.
+SHORTLIST = 64
+#: Trigrams shared by more candidates than this say little and are skipped.
+_COMMON = 4000
+#: Longer names get no suggestion (they are not a slip of a real id).
+MAX_NAME = 256
 
-def closest(name: str, candidates: Iterable[str]) -> str | None:
+
+class Suggester:
+    """An index over a pool of names; :meth:`closest` answers like :func:`closest`."""
+
+    __slots__ = ("pool", "_lower", "_by_lower", "_grams", "_memo")
+
+    def __init__(self, candidates: Iterable[str]) -> None:
+        self.pool: list[str] = sorted(set(candidates))
+        self._lower = sorted((c.lower(), c) for c in self.pool)
+        self._by_lower: dict[str, list[str]] = {}
+        for low, c in self._lower:
+            self._by_lower.setdefault(low, []).append(c)
+        self._grams: dict[str, list[int]] | None = None
+        self._memo: dict[str, str | None] = {}
+
+    def closest(self, name: str) -> str | None:
+        hit = self._memo.get(name, ...)
+        if hit is ...:
+            hit = self._closest(name) if len(name) <= MAX_NAME else None
+            if len(self._memo) < 4096:
+                self._memo[name] = hit
+        return hit  # type: ignore[return-value]
+
+    def _closest(self, name: str) -> str | None:
+        if not self.pool:
+            return None
+        low = name.lower()
+        prefixed = self._prefixed(low)
+        if prefixed:
+            return min(prefixed, key=lambda c: (abs(len(c) - len(name)), c))
+        pool = self.pool if len(self.pool) <= SMALL else self._shortlist(name)
+        hits = difflib.get_close_matches(name, pool, n=1, cutoff=0.6)
+        if hits:
+            return hits[0]
+        lowered = {c.lower(): c for c in pool}
+        hits = difflib.get_close_matches(low.replace(" ", "_"), list(lowered), n=1, cutoff=0.6)
+        return lowered[hits[0]] if hits else None
+
+    def _prefixed(self, low: str) -> list[str]:
+        """Candidates that extend ``low`` or that ``low`` extends (case-insensitively)."""
+        out: list[str] = []
+        i = bisect.bisect_left(self._lower, (low, ""))
+        # in a huge pool a short prefix matches thousands: the nearest in length are among the first few
+        stop = min(len(self._lower), i + (len(self._lower) if len(self._lower) <= SMALL else SMALL))
+        while i < stop and self._lower[i][0].startswith(low):
+            out.append(self._lower[i][1])
+            i += 1
+        for k in range(1, len(low)):
+            out.extend(self._by_lower.get(low[:k], ()))
+        return out
+
+    def _shortlist(self, name: str) -> list[str]:
+        if self._grams is None:
+            grams: dict[str, list[int]] = {}
+            for i, c in enumerate(self.pool):
+                for g in _trigrams(c):
+                    grams.setdefault(g, []).append(i)
+            self._grams = grams
+        score: Counter[int] = Counter()
+        for g in _trigrams(name):
+            post = self._grams.get(g, ())
+            if len(post) <= _COMMON:
+                score.update(post)
+        best = sorted(score.items(), key=lambda kv: (-kv[1], kv[0]))[:SHORTLIST]
+        return sorted(self.pool[i] for i, _ in best)
+
+
+def _trigrams(text: str) -> set[str]:
+    t = f"^{text.lower()}$"
+    return {t[i:i + 3] for i in range(len(t) - 2)}
+
+
+# Pools are indexed once: a few recent ones are kept by identity (with a strong reference, so
+# an id cannot be reused while cached).  Pools are dicts, sets and tuples that are not changed after
+# they are built (a node index, a verifier's id set, a domain's predicates).
+_RECENT: dict[int, tuple[object, int, Suggester]] = {}
+
+
+def suggester(candidates: Iterable[str]) -> Suggester:
+    """The index of ``candidates`` (cached for collections that are reused)."""
+    if isinstance(candidates, Suggester):
+        return candidates
+    if not hasattr(candidates, "__len__"):
+        return Suggester(candidates)
+    key = id(candidates)
+    hit = _RECENT.get(key)
+    if hit is not None and hit[0] is candidates and hit[1] == len(candidates):  # type: ignore[arg-type]
+        return hit[2]
+    s = Suggester(candidates)
+    if len(_RECENT) >= 8:
+        _RECENT.pop(next(iter(_RECENT)))
+    _RECENT[key] = (candidates, len(candidates), s)  # type: ignore[arg-type]
+    return s
+
+
+def closest(name: str, candidates: Iterable[str] | Suggester) -> str | None:
     """Return the candidate most like ``name``, or None when none is close.
 
     Besides edit similarity, a candidate that extends ``name`` with a suffix
     (``apple`` -> ``apple_01``) or that ``name`` abbreviates counts as close:
     that is the typical LLM grounding slip.
     """
-    pool = sorted(set(candidates))
-    if not pool:
-        return None
-    low = name.lower()
-    prefixed = [c for c in pool if c.lower().startswith(low) or low.startswith(c.lower())]
-    if prefixed:
-        return min(prefixed, key=lambda c: (abs(len(c) - len(name)), c))
-    hits = difflib.get_close_matches(name, pool, n=1, cutoff=0.6)
-    if hits:
-        return hits[0]
-    lowered = {c.lower(): c for c in pool}
-    hits = difflib.get_close_matches(low.replace(" ", "_"), list(lowered), n=1, cutoff=0.6)
-    return lowered[hits[0]] if hits else None
+    return suggester(candidates).closest(name)
 
 
-def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+def did_you_mean(name: str, candidates: Iterable[str] | Suggester) -> str:
     """Return `` (did you mean 'x'?)`` or an empty string."""
     hit = closest(name, candidates)
     return f" (did you mean '{hit}'?)" if hit else ""

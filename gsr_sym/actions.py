@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gsr_sym._suggest import closest
+from gsr_sym.errors import shown
 
 VERBS = ("pick", "place_on", "place_inside", "open", "close", "turn_on", "turn_off", "end")
 #: How each verb reads in sentences.
@@ -64,7 +65,8 @@ _LOOSE: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
 _VERB_WORDS = re.compile(r"^(?:pick|grasp|grab|place|put|open|close|turn|switch|end|task|done|move|push|pull|"
                          r"pour|wipe|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
 _MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:[ \t]*", re.IGNORECASE)
-_SPLIT = re.compile(r"\s*(?:\n|;|,|\band then\b|\bthen\b|\band\b)\s*", re.IGNORECASE)
+# no \s* around the separators: a long run of spaces would make the split quadratic (pieces are stripped)
+_SPLIT = re.compile(r"\n|;|,|\band then\b|\bthen\b|\band\b", re.IGNORECASE)
 _STRUCT_NAMES = {v.replace("_", ""): v for v in VERBS} | {"placeon": "place_on", "putin": "place_inside",
                                                            "placein": "place_inside", "putinside": "place_inside",
                                                            "puton": "place_on", "taskend": "end"}
@@ -127,15 +129,23 @@ class Parsed:
         return self.status is ParseStatus.OK
 
 
+_BULLET = re.compile(r"^(?:[-*+•]|\d+[.)])\s+")
+_SPEAKER = re.compile(r"^(?:llm|robot|assistant)\s*:\s*", re.IGNORECASE)
+_BRACKETED = re.compile(r"\[([^\s\[\]]+)\]")      # place on [red_box]
+_THE = re.compile(r" the ", re.IGNORECASE)          # pick up the red_cube_1
+
+
 def _clean(text: str) -> str:
-    t = text.strip()
-    t = re.sub(r"^(?:[-*+•]|\d+[.)])\s+", "", t)          # list bullet
-    t = re.sub(r"^(?:llm|robot|assistant)\s*:\s*", "", t, flags=re.IGNORECASE)
+    """Strip a reply's decoration from one command.  Every pattern here is linear in the
+    text's length: whitespace is collapsed first, and no pattern can rescan a run of it."""
+    t = " ".join(text.split())
+    t = _BULLET.sub("", t)
+    t = _SPEAKER.sub("", t)
     t = t.replace("**", "").replace("`", "").strip()
     t = t.strip("\"'“”‘’ ")
-    t = re.sub(r"[.!]+$", "", t).strip()
-    t = re.sub(r"\[(\S+?)\]", r"\1", t)                     # place on [red_box]
-    t = re.sub(r"\s+the\s+", " ", f" {t} ", flags=re.IGNORECASE)  # pick up the red_cube_1
+    t = t.rstrip(".!").strip()
+    t = _BRACKETED.sub(r"\1", t)
+    t = _THE.sub(" ", f" {t} ")
     return " ".join(t.split())
 
 
@@ -180,18 +190,20 @@ def parse_command(text: str, ids: Collection[str] | None = None) -> Parsed:
             verb = _match(words[0] + " x")
             if verb is not None:
                 need = ARITY[verb.verb]
-                return Parsed(ParseStatus.ARITY, raw, message=f"'{words[0]}' needs {need} object", count=0)
+                return Parsed(ParseStatus.ARITY, raw, message=f"'{shown(words[0])}' needs {need} object", count=0)
         if _VERB_WORDS.match(text) and not any(p.match(text) for _, p in _PATTERNS):
             first = words[0].lower()
             known = ("pick", "place", "put", "open", "close", "turn", "switch", "grasp", "grab", "end", "task", "done")
             if first not in known:
-                return Parsed(ParseStatus.UNKNOWN_ACTION, raw, message=f"unknown action '{first}'; known: "
+                return Parsed(ParseStatus.UNKNOWN_ACTION, raw, message=f"unknown action '{shown(first)}'; known: "
                               + ", ".join(VERB_TEXT[v] for v in VERBS), count=0)
             extra = text.split()
-            return Parsed(ParseStatus.ARITY, raw, message=f"'{text}' does not fit '{first} …': it takes one object "
+            return Parsed(ParseStatus.ARITY, raw, message=f"'{shown(text)}' does not fit '{shown(first)} …': it takes one "
+                          "object "
                           f"id ({len(extra) - 1} words given)" if first not in ("end", "task", "done")
                           else "END takes no object", count=0)
-        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read an action in {text!r}", count=0)
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read an action in {shown(repr(text), 80)}",
+                      count=0)
     return _check_ids(raw, cmd, ids)
 
 
@@ -205,10 +217,11 @@ def _loose(raw: str, text: str, ids: Collection[str] | None) -> Parsed | None:
         words = m.group("obj").split()
         if ids is None or all(w in ids for w in words):
             return Parsed(ParseStatus.ARITY, raw, message=f"'{VERB_TEXT[verb]}' takes one object id, "
-                          f"got {len(words)} words ({' '.join(words)})", count=1)
+                          f"got {len(words)} words ({shown(' '.join(words))})", count=1)
         joined = "_".join(words)
         hint = joined if joined in ids else closest(joined, ids)
-        msg = f"'{' '.join(words)}' is not an object of the scene graph" + (f" (did you mean '{hint}'?)" if hint else "")
+        msg = f"'{shown(' '.join(words))}' is not an object of the scene graph" + (f" (did you mean '{hint}'?)"
+                                                                                  if hint else "")
         return Parsed(ParseStatus.HALLUCINATION, raw, Command(verb, (joined,)), msg, hint)
     return None
 
@@ -219,17 +232,22 @@ def _check_ids(raw: str, cmd: Command | PDDLCall, ids: Collection[str] | None) -
         for a in names:
             if a not in ids:
                 hint = closest(a, ids)
-                msg = f"'{a}' is not an object of the scene graph"
+                msg = f"'{shown(a)}' is not an object of the scene graph"
                 return Parsed(ParseStatus.HALLUCINATION, raw, cmd, msg + (f" (did you mean '{hint}'?)" if hint else ""),
                               hint)
     return Parsed(ParseStatus.OK, raw, cmd)
 
 
 def _parse_pddl(raw: str, text: str, ids: Collection[str] | None) -> Parsed:
-    m = re.fullmatch(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)", text)
+    m = _GROUND.fullmatch(text)
     if not m:
-        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read a ground PDDL action in {text!r}", count=0)
-    return _check_ids(raw, PDDLCall(m.group(1).lower(), tuple(m.group(2).split())), ids)
+        return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read a ground PDDL action in "
+                      f"{shown(repr(text), 80)}", count=0)
+    # PDDL is case-insensitive: (PICK BLUE_CUBE_1 TABLE_OBJ) is (pick blue_cube_1 table_obj)
+    return _check_ids(raw, PDDLCall(m.group(1).lower(), tuple(a.lower() for a in m.group(2).split())), ids)
+
+
+_GROUND = re.compile(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)")
 
 
 def parse_structured(obj: Mapping[str, Any], ids: Collection[str] | None = None) -> Parsed:
@@ -246,7 +264,7 @@ def parse_structured(obj: Mapping[str, Any], ids: Collection[str] | None = None)
         return Parsed(ParseStatus.UNPARSEABLE, raw, message="structured action: 'args' must be a list of ids", count=0)
     if verb is None:
         hint = closest(obj["action"], VERBS)
-        return Parsed(ParseStatus.UNKNOWN_ACTION, raw, message=f"unknown action '{obj['action']}'"
+        return Parsed(ParseStatus.UNKNOWN_ACTION, raw, message=f"unknown action '{shown(obj['action'])}'"
                       + (f" (did you mean '{hint}'?)" if hint else ""), suggestion=hint, count=0)
     if len(args) != ARITY[verb]:
         return Parsed(ParseStatus.ARITY, raw, message=f"'{verb}' takes {ARITY[verb]} argument(s), got {len(args)}",

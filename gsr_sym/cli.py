@@ -36,11 +36,16 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gsr-sym", description="Symbolic verification of scene-graph plans.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    v = sub.add_parser("verify", help="check a plan.json step by step")
-    v.add_argument("plan", help="a plan.json file (see docs/plan-file.md)")
-    v.add_argument("--json", action="store_true", help="print the machine-readable report")
+    v = sub.add_parser("verify", help="check plan.json files step by step (or a JSON Lines stream of plans)")
+    v.add_argument("plan", nargs="*", help="plan.json files (see docs/plan-file.md)")
+    v.add_argument("--jsonl", metavar="FILE", help="verify one plan object per line of FILE ('-': standard input); "
+                   "prints one JSON report per line as each is done")
+    v.add_argument("--json", action="store_true", help="print the machine-readable report (one line each "
+                   "when several files are given)")
     v.add_argument("--mode", choices=("continue", "stop"), help="override the file's mode")
     v.add_argument("--max-steps", type=_positive, default=100_000, help="refuse longer plans (default 100000)")
+    v.add_argument("--max-bytes", type=_positive, help="refuse larger files or lines (default 64 MB, or "
+                   "GSR_SYM_MAX_BYTES)")
     v.add_argument("-q", "--quiet", action="store_true", help="print only the result line")
 
     c = sub.add_parser("compile", help="print the PDDL problem of a scene graph")
@@ -118,27 +123,65 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from gsr_sym.plan_file import load_plan
-    from gsr_sym.report import format_report, use_color
-    from gsr_sym.verify import Verifier
+    """Exit 0 when every plan is valid and meets its goal, 1 when some plan does not, 2 when
+    some input is bad.  With ``--json`` a bad input is also a JSON error object on stdout."""
+    from gsr_sym.batch import BatchVerifier, ReportWriter, outcome_dict, summary_exit
 
-    pf = load_plan(args.plan, max_steps=args.max_steps)
-    report = Verifier(pf.problem).verify(pf.plan, mode=args.mode or pf.mode)
-    if args.json:
-        out = {"name": pf.name, **report.to_dict()}
-        sys.stdout.write(json.dumps(out, indent=2) + "\n")
-    else:
-        text = format_report(report, name=pf.name, color=use_color())
-        sys.stdout.write((text.splitlines()[-1] if args.quiet else text) + "\n")
-    return EXIT_OK if report.success else EXIT_FAIL
+    if bool(args.plan) == bool(args.jsonl):
+        raise GsrError("give plan files, or --jsonl FILE (or --jsonl - for standard input)")
+    batch = BatchVerifier(mode=args.mode, max_steps=args.max_steps, max_bytes=args.max_bytes)
+    out = sys.stdout
+    writer = ReportWriter()
+    if args.jsonl:
+        codes = []
+        if args.jsonl == "-":
+            stream, name, base = sys.stdin.buffer, "<stdin>", None
+        else:
+            from gsr_sym._io import open_regular
+            from gsr_sym.errors import InputError, shown
+
+            stream = open_regular(args.jsonl, error=InputError)
+            name, base = shown(args.jsonl), None
+        for o in batch.jsonl(stream, name=name, base=base):
+            line = int(o.source.rsplit(":", 1)[1])
+            out.write(writer.line(o, key="line", value=line))
+            out.flush()
+            if o.error is not None:
+                print(f"error: {_safe(str(o.error))}", file=sys.stderr)
+            codes.append(o.exit_code)
+        return summary_exit(codes)
+    from gsr_sym.report import format_report, use_color
+
+    several = len(args.plan) > 1
+    color = use_color()
+    codes = []
+    for i, path in enumerate(args.plan):
+        o = batch.file(path)
+        codes.append(o.exit_code)
+        if args.json:
+            out.write(writer.line(o, key="file", value=o.source) if several
+                      else json.dumps(outcome_dict(o), indent=2) + "\n")
+        if o.error is not None:
+            print(f"error: {_safe(str(o.error))}", file=sys.stderr)
+            continue
+        if not args.json:
+            text = format_report(o.report, name=o.plan.name, color=color)
+            if args.quiet:
+                text = text.splitlines()[-1]
+                if several:
+                    text = f"{o.source}: {text}"
+            out.write(("\n" if several and i and not args.quiet else "") + text + "\n")
+    return summary_exit(codes)
+
 
 
 def _compile(args: argparse.Namespace) -> int:
     from gsr_sym.compile import compile_graph
     from gsr_sym.scene_graph import load
 
-    problem = compile_graph(load(args.scene), args.domain, goal=args.goal, instruction=args.instruction,
-                            name=args.name)
+    graph = load(args.scene)
+    with _naming(args.scene):
+        problem = compile_graph(graph, args.domain, goal=args.goal, instruction=args.instruction, name=args.name)
     text = problem.to_pddl()
     if args.out:
         from gsr_sym._io import write_atomic
@@ -150,6 +193,24 @@ def _compile(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(text)
     return EXIT_OK
+
+
+class _naming:
+    """Add the scene file to a compile error that names only a node or a field (or nothing)."""
+
+    def __init__(self, path: str) -> None:
+        from gsr_sym.errors import shown
+
+        self.path = shown(path)
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind, exc, tb) -> bool:
+        if isinstance(exc, GsrError) and not (exc.where or "").startswith(self.path):
+            where = exc.where if not (exc.where or "").startswith("goal") else "--goal"
+            raise type(exc)(exc.message, where=self.path + (f": {where}" if where else "")) from None
+        return False
 
 
 def _render(args: argparse.Namespace) -> int:
@@ -165,7 +226,8 @@ def _check(args: argparse.Namespace) -> int:
     from gsr_sym.scene_graph import clean, read_json
 
     graph, rep = clean(read_json(args.scene), source=args.scene)
-    compile_graph(graph, args.domain)
+    with _naming(args.scene):
+        compile_graph(graph, args.domain)
     for label, items in (("flipped to the canonical direction", rep.flipped), ("duplicate edges", rep.duplicates),
                          ("edges naming undeclared nodes (dropped)", rep.dangling),
                          ("isolated nodes (no edge)", rep.isolated)):
@@ -210,7 +272,8 @@ def _plan(args: argparse.Namespace) -> int:
     from gsr_sym.scene_graph import load
 
     graph = load(args.scene)
-    problem = compile_graph(graph, args.domain, goal=args.goal, instruction=args.instruction)
+    with _naming(args.scene):
+        problem = compile_graph(graph, args.domain, goal=args.goal, instruction=args.instruction)
     result = solve(problem, args.planner, timeout=args.timeout)
     if not result.solved:
         print(f"error: {args.planner}: no plan ({result.status}{': ' + result.message if result.message else ''})",
@@ -371,13 +434,22 @@ _COMMANDS = {**{k: _delegated for k in _DELEGATED}, "plan": _plan, "bench": _ben
              "demo": _demo}
 
 
+def _safe(message: str, *, lines: int = 40, width: int = 1000) -> str:
+    """A message fit for a terminal: every line escaped and cut (see :func:`gsr_sym.errors.shown`)."""
+    from gsr_sym.errors import shown
+
+    rows = message.split("\n")
+    more = [f"  … ({len(rows) - lines} more lines)"] if len(rows) > lines else []
+    return "\n".join([shown(r, width) for r in rows[:lines]] + more)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (errors become one ``error:`` line on stderr)."""
     args = _parser().parse_args(argv)
     try:
         return _COMMANDS[args.command](args)
     except GsrError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {_safe(str(exc))}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
@@ -387,7 +459,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the one place that turns surprises into a line, not a traceback
         if os.environ.get("GSR_SYM_DEBUG"):
             raise
-        print(f"internal error: {type(exc).__name__}: {exc} (set GSR_SYM_DEBUG=1 for the traceback)", file=sys.stderr)
+        print(f"internal error (a bug in gsr-sym, not in your input): {type(exc).__name__}: {_safe(str(exc))}; "
+              "rerun with GSR_SYM_DEBUG=1 for the traceback and report it", file=sys.stderr)
         return EXIT_INTERNAL
 
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-from gsr_sym.errors import CompileError, GoalError
+from gsr_sym.errors import CompileError, GoalError, shown
 from gsr_sym.pddl.domain import Atom, Domain
 from gsr_sym.pddl.formula import Formula, Ground, ground, is_conjunctive, parse_formula, to_pddl
 from gsr_sym.pddl.sexpr import SExpr
@@ -156,16 +156,20 @@ class Problem:
         return scene_graph(nodes, edges, holding, meta=self.graph.meta)
 
 
-def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None) -> SExpr | str:
-    """Map node ids to PDDL names in the argument positions of atoms (not where a colour goes)."""
+def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None,
+            low: Mapping[str, str] | None = None) -> SExpr | str:
+    """Map node ids to PDDL names in the argument positions of atoms (not where a colour goes).
+
+    The formula's depth is bounded by the s-expression reader, so the recursion is too."""
     if not isinstance(e, SExpr) or not e.items:
         return e
+    if low is None:
+        low = {k.lower(): v for k, v in ids.items()}
     head = e.items[0]
     if head in ("and", "or", "not", "imply", "initially"):
-        return SExpr((head, *(_rename(x, ids, domain) for x in e.items[1:])), e.line)
+        return SExpr((head, *(_rename(x, ids, domain, low) for x in e.items[1:])), e.line)
     if head in ("forall", "exists") and len(e.items) == 3:
-        return SExpr((head, e.items[1], _rename(e.items[2], ids, domain)), e.line)
-    low = {k.lower(): v for k, v in ids.items()}
+        return SExpr((head, e.items[1], _rename(e.items[2], ids, domain, low)), e.line)
     pred = domain.predicates.get(head) if domain is not None and isinstance(head, str) else None
     types = [t for _, t in pred.params] if pred is not None else []
     args = []
@@ -225,9 +229,12 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
         cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
     # every palette colour is an object, so a goal may name a colour no node has
     colors = sorted({c.lower() for n in graph.nodes if (c := n.color)} | {c.lower() for c in tax.colors})
-    for c in colors:
-        if not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha():
-            raise CompileError(f"colour '{c}' is not a valid name", where="attributes.color")
+    for n in graph.nodes:
+        c = n.color
+        if c is not None and (not c or not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha()
+                              or not c.isascii()):
+            raise CompileError(f"colour '{shown(c)}' is not a valid name (letters, digits, '_' or '-')",
+                               where=f"node '{shown(n.id)}': attributes.color")
     ids = _pddl_names(graph, domain, colors)
     names = {v: k for k, v in ids.items()}
     objects = {ids[n.id]: cats[n.id].type for n in graph.nodes}
@@ -302,9 +309,10 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
             static.add(("guard", upper, lower))
         if drawers:
             static.add(("guard", drawers[0], drawers[0]))
+    guarded = {a[2] for a in static if a[0] == "guard"}
     for n in graph.nodes:
         x = ids[n.id]
-        if cats[n.id].openable and not any(a[0] == "guard" and a[2] == x for a in static):
+        if cats[n.id].openable and x not in guarded:
             static.add(("guard", x, x))
     try:
         pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()

@@ -6,6 +6,32 @@ user can fix the input without reading a traceback.
 
 from __future__ import annotations
 
+#: How much of an input an error message echoes (characters).
+ECHO_LIMIT = 200
+
+
+def shown(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text`` made safe to echo: control, format and surrogate characters escaped
+    (an id holding ``ESC[2J`` cannot clear the terminal), cut to ``limit`` characters.
+
+    >>> shown("red\x1b[2Jbox")
+    'red\\x1b[2Jbox'
+    """
+    if len(text) > limit:
+        cut = len(text)
+        text = text[:limit]
+    else:
+        cut = 0
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() or c == " " else _escape(c) for c in text)
+    return f"{text}… ({cut} characters)" if cut else text
+
+
+def _escape(c: str) -> str:
+    o = ord(c)
+    return f"\\x{o:02x}" if o < 0x100 else f"\\u{o:04x}" if o < 0x10000 else f"\\U{o:08x}"
+
+
 
 class GsrError(Exception):
     """Root of every error gsr-sym raises on purpose."""
@@ -17,6 +43,10 @@ class GsrError(Exception):
         self.message = message
         self.where = where
         super().__init__(f"{where}: {message}" if where else message)
+
+
+class InputError(GsrError):
+    """A file or stream could not be read as the input it should be (names the file)."""
 
 
 class SceneGraphError(GsrError):

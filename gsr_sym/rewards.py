@@ -73,12 +73,9 @@ def _bundle(domain: str) -> DomainBundle:
 @functools.lru_cache(maxsize=_CACHE_SIZE)
 def _scene(domain: str, scene_text: str) -> Problem:
     """The compiled scene, without a goal."""
-    try:
-        data = json.loads(scene_text)
-    except json.JSONDecodeError as exc:
-        raise SceneGraphError(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})") from None
-    except RecursionError:
-        raise SceneGraphError("invalid JSON: nested too deeply") from None
+    from gsr_sym._io import loads_json
+
+    data = loads_json(scene_text, where="scene graph", error=SceneGraphError)
     return compile_graph(from_dict(data, source="scene graph"), _bundle(domain))
 
 

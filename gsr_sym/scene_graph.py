@@ -20,7 +20,7 @@ from types import MappingProxyType
 from typing import Any
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.errors import SceneGraphError
+from gsr_sym.errors import SceneGraphError, shown
 
 #: Relations a scene graph may use; the last two are stored as their inverses.
 RELATIONS = ("ontop", "inside", "beside", "under", "contains")
@@ -29,7 +29,11 @@ INVERSE = {"under": "ontop", "contains": "inside"}
 STATE_PAIRS = (("open", "closed"), ("on", "off"), ("empty", "full"), ("folded", "unfolded"))
 STATES = frozenset(s for pair in STATE_PAIRS for s in pair)
 _OPPOSITE = {a: b for a, b in STATE_PAIRS} | {b: a for a, b in STATE_PAIRS}
-ID_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_\-]*$")
+ID_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*")  # matched whole (fullmatch): no trailing newline
+#: Longest id accepted (characters).
+MAX_ID = 256
+#: Deepest nesting accepted inside ``attributes`` and ``meta`` values.
+MAX_VALUE_DEPTH = 32
 ROBOT = "robot"
 
 _NODE_KEYS = {"id", "category", "attributes", "states", "parts", "pose", "aabb", "keypoints"}
@@ -206,18 +210,19 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
     index: dict[str, Node] = {}
     for n in nodes:
         if n.id in index:
-            problems.append(f"node '{n.id}': id used twice")
+            problems.append(f"node '{shown(n.id)}': id used twice")
         index[n.id] = n
     seen: dict[Edge, None] = {}
     for e in edges:
         if e.relation not in RELATIONS:
-            problems.append(f"edge '{e}': unknown relation '{e.relation}'{did_you_mean(e.relation, RELATIONS)}")
+            problems.append(f"edge '{_e(e)}': unknown relation '{shown(e.relation)}'"
+                            f"{_hint(problems, e.relation, RELATIONS)}")
             continue
         for end in (e.source, e.target):
             if end not in index:
-                problems.append(f"edge '{e}': no node '{end}'{did_you_mean(end, index)}")
+                problems.append(f"edge '{_e(e)}': no node '{shown(end)}'{_hint(problems, end, index)}")
         if e.source == e.target:
-            problems.append(f"edge '{e}': relates a node to itself")
+            problems.append(f"edge '{_e(e)}': relates a node to itself")
         seen.setdefault(canonical_edge(e.source, e.relation, e.target), None)
     problems += consistency_problems(index, tuple(seen), holding)
     if problems:
@@ -225,7 +230,19 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
     return SceneGraph(nodes, tuple(seen), holding, MappingProxyType(dict(meta or {})))
 
 
-def _listing(problems: list[str], limit: int = 20) -> str:
+_LISTED = 20
+
+
+def _hint(problems: list[str], name: str, pool) -> str:
+    """A suggestion for a problem that will be listed (past the listing's length, none is computed)."""
+    return did_you_mean(name, pool) if len(problems) < _LISTED else ""
+
+
+def _e(e: Edge) -> str:
+    return shown(str(e))
+
+
+def _listing(problems: list[str], limit: int = _LISTED) -> str:
     head = problems[:limit]
     more = f"\n  … and {len(problems) - limit} more" if len(problems) > limit else ""
     if len(head) == 1:
@@ -239,21 +256,21 @@ def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], hol
     for n in index.values():
         for s in sorted(n.states):
             if s not in STATES:
-                problems.append(f"node '{n.id}': unknown state '{s}'{did_you_mean(s, STATES)}")
+                problems.append(f"node '{shown(n.id)}': unknown state '{shown(s)}'{_hint(problems, s, STATES)}")
             elif _OPPOSITE[s] in n.states and s < _OPPOSITE[s]:
-                problems.append(f"node '{n.id}': states '{s}' and '{_OPPOSITE[s]}' contradict each other")
+                problems.append(f"node '{shown(n.id)}': states '{s}' and '{_OPPOSITE[s]}' contradict each other")
         for p in n.parts:
             if p not in index:
-                problems.append(f"node '{n.id}': part '{p}' is not a node{did_you_mean(p, index)}")
+                problems.append(f"node '{shown(n.id)}': part '{shown(p)}' is not a node{_hint(problems, p, index)}")
             elif p == n.id:
-                problems.append(f"node '{n.id}': is a part of itself")
+                problems.append(f"node '{shown(n.id)}': is a part of itself")
     owners: dict[str, list[str]] = {}
     for n in index.values():
         for p in n.parts:
             owners.setdefault(p, []).append(n.id)
     for p, own in owners.items():
         if len(own) > 1:
-            problems.append(f"node '{p}': is a part of {len(own)} objects ({', '.join(own)})")
+            problems.append(f"node '{shown(p)}': is a part of {len(own)} objects ({shown(', '.join(own))})")
     located: dict[str, list[Edge]] = {}
     for e in edges:
         if e.relation in ("ontop", "inside"):
@@ -262,52 +279,99 @@ def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], hol
         inside = [e.target for e in es if e.relation == "inside"]
         ontop = [e.target for e in es if e.relation == "ontop"]
         if len(inside) > 1:
-            problems.append(f"node '{obj}': inside {len(inside)} containers ({', '.join(inside)})")
+            problems.append(f"node '{shown(obj)}': inside {len(inside)} containers ({shown(', '.join(inside))})")
         if len(ontop) > 1:
-            problems.append(f"node '{obj}': on top of {len(ontop)} objects ({', '.join(ontop)})")
+            problems.append(f"node '{shown(obj)}': on top of {len(ontop)} objects ({shown(', '.join(ontop))})")
         if inside and ontop:
-            problems.append(f"node '{obj}': both inside {inside[0]} and on top of {ontop[0]}")
+            problems.append(f"node '{shown(obj)}': both inside {shown(inside[0])} and on top of {shown(ontop[0])}")
     if holding is not None:
         if holding not in index:
-            problems.append(f"robot: holds '{holding}', which is not a node{did_you_mean(holding, index)}")
+            problems.append(f"robot: holds '{shown(holding)}', which is not a node{_hint(problems, holding, index)}")
         elif holding in located:
-            problems.append(f"robot: holds '{holding}', which is also {located[holding][0].relation} "
-                            f"{located[holding][0].target}")
-    # cycles in ontop/inside: follow each object's unique support upwards
-    parent = {obj: es[0].target for obj, es in located.items()}
-    reported: set[str] = set()
+            problems.append(f"robot: holds '{shown(holding)}', which is also {located[holding][0].relation} "
+                            f"{shown(located[holding][0].target)}")
+    # cycles: each object has one support (and each part one owner), so one walk per chain finds them all
+    for cycle in _cycles({obj: es[0].target for obj, es in located.items()}):
+        problems.append("ontop/inside cycle: " + _chain(cycle))
+    owner = {p: own[0] for p, own in owners.items() if p in index}
+    for cycle in _cycles(owner):
+        if len(cycle) > 1:  # a node that is its own part is reported above
+            problems.append("parts cycle: " + _chain(cycle[::-1]) + " (each has the next as a part)")
+    return problems
+
+
+def _chain(cycle: list[str]) -> str:
+    k = cycle.index(min(cycle))  # start at the smallest id: the same text whatever the input order
+    cycle = cycle[k:] + cycle[:k]
+    text = " -> ".join([*cycle, cycle[0]]) if len(cycle) <= 8 else \
+        " -> ".join([*cycle[:4], f"… ({len(cycle) - 6} more)", *cycle[-2:], cycle[0]])
+    return shown(text, 400)
+
+
+def _cycles(parent: Mapping[str, str]) -> list[list[str]]:
+    """The cycles of a functional graph (every node has at most one parent), in linear time."""
+    done: set[str] = set()
+    out: list[list[str]] = []
     for start in parent:
-        path, cur = [], start
-        while cur in parent and cur not in path:
+        if start in done:
+            continue
+        pos: dict[str, int] = {}
+        path: list[str] = []
+        cur = start
+        while cur in parent and cur not in done and cur not in pos:
+            pos[cur] = len(path)
             path.append(cur)
             cur = parent[cur]
-        if cur in path:
-            cycle = path[path.index(cur):]
-            key = min(cycle)
-            if key not in reported:
-                reported.add(key)
-                problems.append("ontop/inside cycle: " + " -> ".join([*cycle, cur]))
-    return problems
+        if cur in pos:
+            out.append(path[pos[cur]:])
+        done.update(path)
+    return out
 
 
 # -- JSON ------------------------------------------------------------------------
 
 def _vec(value: Any, n: int, where: str) -> tuple[float, ...]:
-    if (not isinstance(value, (list, tuple)) or len(value) != n
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value)):
+    if not isinstance(value, (list, tuple)) or len(value) != n or not all(_finite(x) for x in value):
         raise SceneGraphError(f"expected a list of {n} finite numbers, got {_short(value)}", where=where)
     return tuple(float(x) for x in value)
 
 
+def _finite(x: Any) -> bool:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return False
+    try:
+        return math.isfinite(x) and abs(x) < 1e300
+    except OverflowError:  # an int too large for a float
+        return False
+
+
 def _short(value: Any) -> str:
-    text = json.dumps(value) if not isinstance(value, str) else repr(value)
-    return text if len(text) <= 60 else text[:57] + "…"
+    if isinstance(value, str):
+        return repr(shown(value, 57))
+    if isinstance(value, (dict, list)) and len(value) > 8:
+        return f"a {'list' if isinstance(value, list) else 'object'} of {len(value)} items"
+    try:
+        text = json.dumps(value)
+    except (ValueError, TypeError, RecursionError):
+        text = type(value).__name__
+    return shown(text, 60)
 
 
 def _check_keys(d: Mapping, allowed: set[str], where: str) -> None:
     for k in d:
         if k not in allowed:
-            raise SceneGraphError(f"unknown field '{k}'{did_you_mean(str(k), allowed)}", where=where)
+            raise SceneGraphError(f"unknown field '{shown(str(k))}'{did_you_mean(str(k), allowed)}", where=where)
+
+
+def _check_depth(value: Any, where: str, limit: int = MAX_VALUE_DEPTH) -> None:
+    """Refuse free-form values nested deeper than ``limit`` (an iterative walk: no recursion)."""
+    stack = [(value, 0)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, (dict, list)):
+            if depth >= limit:
+                raise SceneGraphError(f"nested more than {limit} levels deep", where=where)
+            stack.extend((x, depth + 1) for x in (v.values() if isinstance(v, dict) else v))
 
 
 def node_from_dict(d: Any, where: str) -> Node:
@@ -320,13 +384,17 @@ def node_from_dict(d: Any, where: str) -> Node:
         if not isinstance(d[key], str) or not d[key]:
             raise SceneGraphError(f"'{key}' must be a non-empty string, got {_short(d[key])}", where=where)
     nid = d["id"]
-    where = f"{where} ('{nid}')"
-    if not ID_PATTERN.match(nid):
-        raise SceneGraphError(f"id '{nid}' is not a valid name: use letters, digits, '_' or '-', "
-                              "starting with a letter (no spaces or parentheses)", where=where)
+    where = f"{where} ('{shown(nid, 60)}')"
+    if len(nid) > MAX_ID:
+        raise SceneGraphError(f"id of {len(nid)} characters; the limit is {MAX_ID}", where=where)
+    if not ID_PATTERN.fullmatch(nid):
+        raise SceneGraphError(f"id '{shown(nid)}' is not a valid name: use letters, digits, '_' or '-', "
+                              "starting with a letter (no spaces, parentheses or line breaks)", where=where)
     attrs = d.get("attributes", {})
     if not isinstance(attrs, dict):
         raise SceneGraphError("'attributes' must be an object", where=where)
+    if attrs:
+        _check_depth(attrs, f"{where}.attributes")
     states = d.get("states", [])
     if not isinstance(states, list) or not all(isinstance(s, str) for s in states):
         raise SceneGraphError("'states' must be a list of strings", where=where)
@@ -353,7 +421,7 @@ def node_from_dict(d: Any, where: str) -> Node:
     kps = d.get("keypoints", {})
     if not isinstance(kps, dict):
         raise SceneGraphError("'keypoints' must be an object of name -> [x, y, z]", where=where)
-    keypoints = {str(k): _vec(v, 3, f"{where}.keypoints.{k}") for k, v in kps.items()}
+    keypoints = {str(k): _vec(v, 3, f"{where}.keypoints.{shown(str(k), 60)}") for k, v in kps.items()}
     return Node(nid, d["category"], MappingProxyType(dict(attrs)), frozenset(states), tuple(parts), pose, aabb,
                 MappingProxyType(keypoints))  # type: ignore[arg-type]
 
@@ -416,46 +484,39 @@ def from_dict(data: Any, *, source: str = "scene graph") -> SceneGraph:
         holding.append(held)
     holding = list(dict.fromkeys(holding))
     if len(holding) > 1:
-        raise SceneGraphError(f"robot: holds {len(holding)} things ({', '.join(holding)}); it has one gripper",
+        raise SceneGraphError(f"robot: holds {len(holding)} things ({shown(', '.join(holding))}); it has one gripper",
                               where=source)
     meta = data.get("meta", {})
     if not isinstance(meta, dict):
         raise SceneGraphError("'meta' must be an object", where=source)
+    if meta:
+        _check_depth(meta, f"{source}: meta")
     try:
         return scene_graph(nodes, edges, holding[0] if holding else None, meta=meta)
     except SceneGraphError as exc:
         raise SceneGraphError(exc.message, where=source) from None
 
 
-def read_json(path: str | Path) -> Any:
-    """The JSON value of a file.
+def read_json(path: str | Path, *, max_bytes: int | None = None) -> Any:
+    """The JSON value of a file (a bounded read of a regular file; strict JSON, see :mod:`gsr_sym._io`).
 
     Raises:
-        SceneGraphError: for an unreadable or non-UTF-8 file, or bad JSON (with
-            line and column, or 'nested too deeply').
+        SceneGraphError: for an unreadable, oversized or non-UTF-8 file, or bad JSON
+            (with line and column, or the path of a duplicate key or an absurd number).
     """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneGraphError(f"cannot read: {getattr(exc, 'strerror', None) or exc}", where=str(p)) from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneGraphError(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})",
-                              where=str(p)) from None
-    except RecursionError:
-        raise SceneGraphError("invalid JSON: nested too deeply", where=str(p)) from None
+    from gsr_sym._io import read_json as _read
+
+    return _read(path, cap=max_bytes, error=SceneGraphError)
 
 
-def load(path: str | Path) -> SceneGraph:
+def load(path: str | Path, *, max_bytes: int | None = None) -> SceneGraph:
     """Read a scene-graph JSON file.
 
     Raises:
         SceneGraphError: for an unreadable file, bad JSON (with line and column)
             or any problem :func:`from_dict` finds.
     """
-    return from_dict(read_json(path), source=str(Path(path)))
+    return from_dict(read_json(path, max_bytes=max_bytes), source=shown(str(path)))
 
 
 # -- cleaning (the paper's structural normalisation) ---------------------------------

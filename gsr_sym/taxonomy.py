@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import functools
-import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.errors import TaxonomyError
+from gsr_sym.errors import TaxonomyError, shown
 from gsr_sym.pddl.domain import Domain
 
 _FLAGS = ("support", "container", "openable", "packable")
@@ -43,7 +43,8 @@ class Taxonomy:
     def get(self, name: str, *, where: str | None = None) -> Category:
         cat = self.categories.get(name)
         if cat is None:
-            raise TaxonomyError(f"unknown category '{name}'{did_you_mean(name, self.categories)}", where=where)
+            raise TaxonomyError(f"unknown category '{shown(name)}'{did_you_mean(name, self.categories)}",
+                                where=where)
         return cat
 
 
@@ -82,17 +83,17 @@ def taxonomy_from_dict(data: dict, domain: Domain, *, source: str = "<string>") 
 
 @functools.lru_cache(maxsize=16)
 def _load(path: str, mtime_ns: int, domain: Domain) -> Taxonomy:
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise TaxonomyError(f"cannot read taxonomy: {exc}", where=path) from None
-    return taxonomy_from_dict(data, domain, source=path)
+    from gsr_sym._io import read_json
+
+    return taxonomy_from_dict(read_json(path, error=TaxonomyError), domain, source=path)
 
 
 def load_taxonomy(path: str | Path, domain: Domain) -> Taxonomy:
     p = Path(path)
     try:
-        mtime = p.stat().st_mtime_ns
+        mtime = os.stat(p).st_mtime_ns
+    except (ValueError, UnicodeEncodeError):
+        raise TaxonomyError("not a usable file name", where=shown(str(p))) from None
     except OSError as exc:
         raise TaxonomyError(f"cannot read taxonomy: {exc.strerror}", where=str(p)) from None
     return _load(str(p), mtime, domain)

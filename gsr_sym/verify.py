@@ -251,6 +251,7 @@ class Verifier:
         self._names = problem.names
         self._id_set = frozenset(problem.ids)
         self._pddl_set = frozenset(problem.names)
+        self._all_names = self._id_set | self._pddl_set  # one pool, so its suggestion index is built once
         self._types = problem.objects
         self._guard: dict[str, str] = {}
         for a in problem.static:
@@ -283,6 +284,8 @@ class Verifier:
     def _ground_new(self, name: str, args: tuple[str, ...]) -> Grounded:
         schema = self._schemas[name]
         pre, add, delete = schema.ground(args)  # once per (schema, args): _grounded caches the result
+        # (state − delete) ∪ add: an atom an action both deletes and adds stays true
+        delete = delete - add
         d = self.problem.domain
         for a, (_, t) in zip(args, schema.params):
             if not a.startswith("?") and not d.is_subtype(self._types.get(a, "object"), t):
@@ -365,7 +368,8 @@ class Verifier:
         that are both updated in place instead of copied."""
         parsed = proposal if isinstance(proposal, Parsed) else self.parse(proposal)
         goal = self.problem.goal
-        text = parsed.text
+        # the step as written (a whole reply stays whole; the command read from it is ``command``)
+        text = proposal if isinstance(proposal, str) else parsed.text
         if where is None:
             where = _Where.of(state)
 
@@ -432,6 +436,8 @@ class Verifier:
         unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
         unmet: list[Unmet] = []
         target = g.args[0] if g.args else ""
+        if g.placeholders:  # what the state could not supply (nothing held, nowhere it stands) says it all
+            unmet_atoms = [a for a in unmet_atoms if a[0] not in self._statics or not _has_var(a)] or unmet_atoms
         static_unmet = [a for a in unmet_atoms if a[0] in self._statics]
         if static_unmet:  # the kind of object is wrong: the fluent conditions say nothing more
             unmet_atoms = [a for a in static_unmet if a[0] != "guard"] or static_unmet
@@ -476,11 +482,14 @@ class Verifier:
         return self._parse(proposal)
 
     def _parse(self, proposal: str | Mapping[str, Any]) -> Parsed:
+        if not isinstance(proposal, (str, Mapping)):
+            return Parsed(ParseStatus.UNPARSEABLE, repr(proposal)[:200], count=0,
+                          message=f"a proposal is text or {{'action', 'args'}}, got {type(proposal).__name__}")
         parsed = parse_reply(proposal, self._id_set)
         if parsed.status is ParseStatus.HALLUCINATION and isinstance(parsed.command, PDDLCall):
             from gsr_sym.actions import _check_ids
 
-            parsed = _check_ids(parsed.text, parsed.command, self._id_set | self._pddl_set)
+            parsed = _check_ids(parsed.text, parsed.command, self._all_names)
         return parsed
 
     def _delta(self, add: frozenset[Atom], removed: frozenset[Atom], held_before: str | None,
@@ -550,7 +559,7 @@ class Verifier:
         halted: ErrorKind | None = None
         ended = False
         for i, item in enumerate(plan):
-            text = item if isinstance(item, str) else str(dict(item))
+            text = item if isinstance(item, str) else str(dict(item)) if isinstance(item, Mapping) else repr(item)[:200]
             if halted is not None:
                 prog = steps[-1].progress if steps else init_prog
                 sat = steps[-1].satisfied if steps else False
@@ -574,6 +583,10 @@ _ORDER = {"packable": 0, "support": 0, "container": 0, "openable": 0, "holding":
 
 def _unmet_order(a: Atom) -> tuple[int, Atom]:
     return (_ORDER.get(a[0], 2), a)
+
+
+def _has_var(a: Atom) -> bool:
+    return any(x.startswith("?") for x in a[1:])
 
 
 def _atom_text(a: Atom) -> str:

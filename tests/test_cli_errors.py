@@ -100,7 +100,7 @@ SCENE_CASES = {
     "id_with_parens": ({"nodes": [{"id": "box(1)", "category": "box"}]}, ["nodes[0]", "'box(1)'", "not a valid name"]),
     "bad_pose": ({"nodes": [{"id": "t", "category": "table", "pose": {"position": [0, "x", 0]}}]},
                  ["nodes[0]", "pose.position"]),
-    "non_utf8": (b'\xff\xfe{"nodes": []}', ["cannot read", "utf-8"]),
+    "non_utf8": (b'\xff\xfe{"nodes": []}', ["not UTF-8 text"]),
     "deeply_nested": (deep(), ["nested too deeply"]),
     "deeply_nested_nodes": ('{"nodes": ' + deep() + "}", ["nested too deeply"]),
 }
@@ -145,7 +145,7 @@ def test_compile_leaves_an_existing_output_file_alone_on_bad_input(capsys, tmp_p
 def test_a_directory_or_a_missing_file(capsys, tmp_path, command):
     (tmp_path / "adir").mkdir()
     rc, out, err = run(capsys, command, tmp_path / "adir")
-    assert_input_error(rc, err, "adir", "cannot read")
+    assert_input_error(rc, err, "adir", "is a directory")
     rc, out, err = run(capsys, command, tmp_path / "nothere.json")
     assert_input_error(rc, err, "nothere.json", "cannot read")
 
@@ -265,8 +265,14 @@ def test_malformed_plan_files(capsys, tmp_path, case, as_json):
     content, needles = PLAN_CASES[case]
     p = plan(tmp_path, content)
     rc, out, err = run(capsys, "verify", p, *(["--json"] if as_json else []))
-    assert_input_error(rc, err, *needles)
-    assert out == ""  # no partial report
+    line = assert_input_error(rc, err, *needles)
+    if not as_json:
+        assert out == ""  # no partial report
+        return
+    obj = json.loads(out)  # --json: the error as a JSON object on stdout, in the schema
+    jsonschema.Draft202012Validator(SCHEMA).validate(obj)
+    assert set(obj) == {"error"} and obj["error"]["exit_code"] == 2
+    assert line == f"error: {obj['error']['where']}: {obj['error']['message']}"
 
 
 def test_a_scene_file_with_errors_is_named(capsys, tmp_path):
@@ -370,6 +376,11 @@ def test_subprocess_verify_bad_plan(tmp_path, case):
     content, needles = PLAN_CASES[case]
     plan(tmp_path, content)
     r = cli(tmp_path, "verify", "plan.json", "--json")
+    assert_input_error(r.returncode, r.stderr, *needles)
+    obj = json.loads(r.stdout)  # the error object, and nothing of a report
+    jsonschema.Draft202012Validator(SCHEMA).validate(obj)
+    assert set(obj) == {"error"}
+    r = cli(tmp_path, "verify", "plan.json")
     assert_input_error(r.returncode, r.stderr, *needles)
     assert r.stdout == ""
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from gsr_sym.compile import compile_graph
 from gsr_sym.delta import diff
-from gsr_sym.errors import CompileError, SceneGraphError
+from gsr_sym.errors import CompileError, SceneGraphError, shown
 from gsr_sym.render import render
 from gsr_sym.scene_graph import canonical_edge, clean, from_dict
 from gsr_sym.verify import Verifier
@@ -343,12 +343,13 @@ def test_unknown_relation_has_a_suggestion(rel, hint):
     assert f"did you mean '{hint}'" in msg
 
 
-@pytest.mark.parametrize("bad", ["red box", "box(1)", "(box)", "1box", "box 1)", "", "a\tb", "_x"])
+@pytest.mark.parametrize("bad", ["red box", "box(1)", "(box)", "1box", "box 1)", "", "a\tb", "_x", "box\n",
+                                 "box\x1b[2J", "a\u202eb"])
 def test_invalid_ids_are_named(bad):
     msg = _raise_message({"nodes": [{"id": bad, "category": "box"}]})
     assert "nodes[0]" in msg
-    if bad:
-        assert f"'{bad}'" in msg and "not a valid name" in msg
+    if bad:  # named, with control and format characters escaped (nothing reaches the terminal raw)
+        assert f"'{shown(bad)}'" in msg and "not a valid name" in msg and msg.isprintable()
 
 
 def test_ids_used_twice_and_case_clashes():

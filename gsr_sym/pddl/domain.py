@@ -11,11 +11,12 @@ effects.  Anything else is refused with the line at fault.
 from __future__ import annotations
 
 import functools
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.errors import PDDLError
+from gsr_sym.errors import PDDLError, shown
 from gsr_sym.pddl.sexpr import SExpr, parse_sexprs
 
 Atom = tuple[str, ...]
@@ -272,14 +273,19 @@ def parse_domain(text: str, *, source: str = "<string>") -> Domain:
 
 @functools.lru_cache(maxsize=16)
 def _load_cached(path: str, mtime_ns: int, size: int) -> Domain:
-    return parse_domain(Path(path).read_text(encoding="utf-8"), source=path)
+    from gsr_sym._io import read_text
+
+    return parse_domain(read_text(path, error=PDDLError), source=shown(path))
 
 
 def load_domain(path: str | Path) -> Domain:
-    """Read a domain file (parsed once per process and file version)."""
+    """Read a domain file (a bounded read of a regular file; parsed once per process and file version)."""
     p = Path(path)
     try:
-        st = p.stat()
+        st = os.stat(p)
+    except (ValueError, UnicodeEncodeError):
+        raise PDDLError("not a usable file name (it holds a NUL byte or an undecodable character)",
+                        where=shown(str(p))) from None
     except OSError as exc:
-        raise PDDLError(f"cannot read domain file: {exc.strerror}", where=str(p)) from None
+        raise PDDLError(f"cannot read domain file: {exc.strerror}", where=shown(str(p))) from None
     return _load_cached(str(p), st.st_mtime_ns, st.st_size)

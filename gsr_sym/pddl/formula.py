@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from itertools import product
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.errors import GoalError, PDDLError
+from gsr_sym.errors import GoalError, PDDLError, shown
 from gsr_sym.pddl.domain import Atom, Domain, parse_typed_list
 from gsr_sym.pddl.sexpr import SExpr, parse_sexprs
 
@@ -189,7 +189,7 @@ def _sexpr_text(e: SExpr | str) -> str:
 
 def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: dict[str, str], source: str) -> None:
     if not isinstance(e, SExpr) or not e.items or not isinstance(e.items[0], str):
-        raise GoalError(f"expected a formula in parentheses, got {_sexpr_text(e)!r}", where=f"{source}")
+        raise GoalError(f"expected a formula in parentheses, got {shown(repr(_sexpr_text(e)), 80)}", where=f"{source}")
     head, args = e.items[0], e.items[1:]
     if head in ("and", "or"):
         for a in args:
@@ -203,9 +203,9 @@ def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: di
             raise GoalError("(= A B) compares two names or variables", where=source)
         for a in args:
             if a.startswith("?") and a not in bound:  # type: ignore[union-attr]
-                raise GoalError(f"variable {a} is not bound by forall/exists", where=source)
+                raise GoalError(f"variable {shown(a)} is not bound by forall/exists", where=source)
             if not a.startswith("?") and a not in objects:  # type: ignore[union-attr]
-                raise GoalError(f"unknown object '{a}' in (= …){did_you_mean(a, objects)}", where=source)  # type: ignore[arg-type]
+                raise GoalError(f"unknown object '{shown(a)}' in (= …){did_you_mean(a, objects)}", where=source)  # type: ignore[arg-type]
     elif head == "initially":
         if len(args) != 1:
             raise GoalError("(initially FORMULA) takes exactly one formula", where=source)
@@ -221,36 +221,84 @@ def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: di
         variables = parse_typed_list(args[0].items, source, args[0])
         for v, t in variables:
             if not v.startswith("?"):
-                raise GoalError(f"quantified variable '{v}' must start with '?'", where=source)
+                raise GoalError(f"quantified variable '{shown(v)}' must start with '?'", where=source)
             if t not in domain.types:
-                raise GoalError(f"unknown type '{t}'{did_you_mean(t, domain.types)}", where=source)
+                raise GoalError(f"unknown type '{shown(t)}'{did_you_mean(t, domain.types)}", where=source)
         _check(args[1], domain, objects, {**bound, **dict(variables)}, source)
     else:
         pred = domain.predicates.get(head)
         if pred is None:
-            raise GoalError(f"unknown predicate '{head}'{did_you_mean(head, domain.predicates)}", where=source)
+            raise GoalError(f"unknown predicate '{shown(head)}'{did_you_mean(head, domain.predicates)}", where=source)
         if len(args) != pred.arity:
-            raise GoalError(f"predicate '{head}' takes {pred.arity} argument(s), got {len(args)}", where=source)
+            raise GoalError(f"predicate '{shown(head)}' takes {pred.arity} argument(s), got {len(args)}", where=source)
         for a, (_, ptype) in zip(args, pred.params):
             if not isinstance(a, str):
-                raise GoalError(f"arguments of '{head}' must be names", where=source)
+                raise GoalError(f"arguments of '{shown(head)}' must be names", where=source)
             if a.startswith("?"):
                 if a not in bound:
-                    raise GoalError(f"variable {a} is not bound by forall/exists", where=source)
+                    raise GoalError(f"variable {shown(a)} is not bound by forall/exists", where=source)
             elif a not in objects:
-                raise GoalError(f"unknown object '{a}' in ({head} …){did_you_mean(a, objects)}", where=source)
+                raise GoalError(f"unknown object '{shown(a)}' in ({shown(head)} …){did_you_mean(a, objects)}", where=source)
             elif not domain.is_subtype(objects[a], ptype):
-                raise GoalError(f"'{a}' is a {objects[a]}, but ({head} …) needs a {ptype} there", where=source)
+                raise GoalError(f"'{shown(a)}' is a {objects[a]}, but ({shown(head)} …) needs a {ptype} there", where=source)
+
+
+#: The most ground formulas a goal may expand to (the bindings of its quantifiers, summed over
+#: its atoms); ``GSR_SYM_MAX_GROUNDING`` overrides it.  GSR-Bench's largest goal expands to a few
+#: hundred.
+MAX_GROUNDING = 1_000_000
+
+
+def max_grounding() -> int:
+    import os
+
+    env = os.environ.get("GSR_SYM_MAX_GROUNDING", "")
+    return int(env) if env.strip().isdigit() and int(env) > 0 else MAX_GROUNDING
+
+
+def expansion_size(formula: Formula | SExpr, domain: Domain, objects: Mapping[str, str]) -> int:
+    """How many ground atoms, comparisons and constants grounding would produce, computed
+    without expanding anything (exact, as a Python int, however large)."""
+    expr = formula.expr if isinstance(formula, Formula) else formula
+    count: dict[str, int] = {}
+    for name in objects:
+        for t in domain.ancestors(objects[name]):
+            count[t] = count.get(t, 0) + 1
+
+    def size(e: SExpr) -> int:
+        head, args = e.items[0], e.items[1:]
+        if head in ("not", "initially"):
+            return size(args[0])  # type: ignore[arg-type]
+        if head in ("and", "or", "imply"):
+            return sum(size(a) for a in args) or 1  # type: ignore[arg-type]
+        if head in ("forall", "exists"):
+            n = 1
+            for _, t in parse_typed_list(args[0].items, "goal", args[0]):  # type: ignore[union-attr]
+                n *= count.get(t, 0)
+            return n * size(args[1])  # type: ignore[arg-type]
+        return 1
+
+    return size(expr)
 
 
 def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static: frozenset[Atom],
-           init: frozenset[Atom] | None = None) -> Ground:
+           init: frozenset[Atom] | None = None, *, budget: int | None = None) -> Ground:
     """Expand quantifiers over ``objects``, fold static atoms using ``static`` (the static facts),
     ``(= a b)`` by name, and ``(initially φ)`` by evaluating φ on ``init`` (the initial state).
 
     ``initially`` lets a goal pick its objects by where they start ("all items
     from the yellow box"): it is not PDDL, and it is gone after grounding.
+
+    Raises:
+        GoalError: the goal would expand to more than ``budget`` ground formulas
+            (default :func:`max_grounding`); the size is computed before expanding.
     """
+    limit = max_grounding() if budget is None else budget
+    n = expansion_size(formula, domain, objects)
+    if n > limit:
+        shown_n = f"{n:,}" if n < 10**15 else f"about 10^{len(str(n)) - 1}"
+        raise GoalError(f"the goal would expand to {shown_n} ground formulas over the scene's objects; "
+                        f"the limit is {limit:,} (GSR_SYM_MAX_GROUNDING raises it)", where="goal")
     by_type: dict[str, list[str]] = {}
     for name in sorted(objects):
         for t in domain.ancestors(objects[name]):

@@ -7,6 +7,10 @@ from dataclasses import dataclass
 
 from gsr_sym.errors import PDDLError
 
+#: Deepest nesting of parentheses accepted (goals and domains are a few levels deep; the
+#: formula code recurses once per level, so this keeps it far from Python's stack limit).
+MAX_DEPTH = 100
+
 _TOKEN = re.compile(r"(\s+)|(;[^\n]*)|(\()|(\))|([^\s();]+)")
 
 
@@ -22,11 +26,13 @@ class SExpr:
         return first if isinstance(first, str) else None
 
 
-def parse_sexprs(text: str, *, source: str = "<string>") -> list[SExpr | str]:
+def parse_sexprs(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPTH) -> list[SExpr | str]:
     """Parse ``text`` into top-level s-expressions; names are lowercased (PDDL is case-insensitive).
 
+    One pass, no recursion: linear in the length of ``text``.
+
     Raises:
-        PDDLError: on unbalanced parentheses, naming the line.
+        PDDLError: on unbalanced parentheses or nesting deeper than ``max_depth``, naming the line.
     """
     stack: list[tuple[list, int]] = []
     top: list[SExpr | str] = []
@@ -36,6 +42,9 @@ def parse_sexprs(text: str, *, source: str = "<string>") -> list[SExpr | str]:
         if space:
             line += space.count("\n")
         elif opened:
+            if len(stack) >= max_depth:
+                raise PDDLError(f"nested more than {max_depth} levels deep (the limit of gsr-sym's reader)",
+                                where=f"{source}:{line}")
             stack.append(([], line))
         elif closed:
             if not stack:

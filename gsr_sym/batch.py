@@ -1,0 +1,204 @@
+"""Many plans in one process: plan files given together, or a stream of plan objects (JSON Lines).
+
+A harness that verifies model output by the thousand pays the interpreter's
+start-up once instead of once per plan, and tasks that recur (the same scene and
+goal under many plans) are compiled once (:func:`gsr_sym.plan_file.plan_from_dict`'s
+cache) and verified by one :class:`~gsr_sym.verify.Verifier`, whose parse and
+grounding memos then serve every plan on that task.
+
+Each input gives exactly one output: a report, or an error object
+``{"error": {"type", "message", "where", "exit_code"}}`` (both in
+``docs/verify-report.schema.json``).  The exit status summarises all inputs:
+2 when any input was bad, else 1 when any plan is invalid or misses its goal,
+else 0.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+from gsr_sym._io import loads_json, max_bytes
+from gsr_sym.errors import GsrError, InputError, PlanFormatError, shown
+from gsr_sym.plan_file import MAX_STEPS, PlanFile, load_plan, plan_from_dict
+from gsr_sym.verify import PlanReport, Verifier
+
+EXIT_OK, EXIT_FAIL, EXIT_INPUT = 0, 1, 2
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """One input's result: a report (with its plan file) or the error it raised."""
+
+    source: str
+    plan: PlanFile | None
+    report: PlanReport | None
+    error: GsrError | None
+
+    @property
+    def exit_code(self) -> int:
+        if self.error is not None:
+            return self.error.exit_code
+        assert self.report is not None
+        return EXIT_OK if self.report.success else EXIT_FAIL
+
+
+def error_object(exc: GsrError) -> dict[str, Any]:
+    """The JSON form of an error (``verify --json`` prints it on exit 2)."""
+    return {"error": {"type": type(exc).__name__, "message": exc.message, "where": exc.where,
+                      "exit_code": exc.exit_code}}
+
+
+def summary_exit(codes: Iterable[int]) -> int:
+    """2 if any input was bad, else 1 if any plan failed, else 0."""
+    worst = EXIT_OK
+    for c in codes:
+        if c == EXIT_INPUT:
+            return EXIT_INPUT
+        worst = max(worst, c)
+    return worst
+
+
+class BatchVerifier:
+    """Verifies plan files and plan objects, reusing compiled tasks and their verifiers."""
+
+    def __init__(self, *, mode: str | None = None, max_steps: int = MAX_STEPS, max_bytes: int | None = None) -> None:
+        self.mode = mode
+        self.max_steps = max_steps
+        self.max_bytes = max_bytes
+        self._problems: dict = {}
+        self._verifiers: dict[int, tuple[Any, Verifier]] = {}
+
+    def _verifier(self, pf: PlanFile) -> Verifier:
+        key = id(pf.problem)
+        hit = self._verifiers.get(key)
+        if hit is None or hit[0] is not pf.problem:
+            if len(self._verifiers) >= 256:
+                self._verifiers.pop(next(iter(self._verifiers)))
+            hit = self._verifiers[key] = (pf.problem, Verifier(pf.problem))
+        return hit[1]
+
+    def _run(self, source: str, read) -> Outcome:
+        try:
+            pf = read()
+            report = self._verifier(pf).verify(pf.plan, mode=self.mode or pf.mode)
+        except GsrError as exc:
+            return Outcome(source, None, None, exc)
+        return Outcome(source, pf, report, None)
+
+    def file(self, path: str | Path) -> Outcome:
+        """Verify one plan file."""
+        return self._run(shown(str(path)), lambda: load_plan(path, max_steps=self.max_steps, max_bytes=self.max_bytes))
+
+    def obj(self, data: Any, *, source: str, base: Path | None = None) -> Outcome:
+        """Verify one plan object (already parsed JSON)."""
+        return self._run(source, lambda: plan_from_dict(data, base=base, source=source, max_steps=self.max_steps,
+                                                        max_bytes=self.max_bytes, cache=self._problems))
+
+    def jsonl(self, stream: IO[bytes], *, name: str = "<stdin>", base: Path | None = None) -> Iterator[Outcome]:
+        """Verify every line of a JSON Lines stream, yielding as each line is done (blank lines skipped)."""
+        for number, line in _lines(stream, self.max_bytes if self.max_bytes is not None else max_bytes()):
+            source = f"{name}:{number}"
+            if isinstance(line, GsrError):
+                yield Outcome(source, None, None, line)
+                continue
+            if not line.strip():
+                continue
+            try:
+                data = loads_json(line, where=source, error=PlanFormatError)
+            except GsrError as exc:
+                yield Outcome(source, None, None, exc)
+                continue
+            yield self.obj(data, source=source, base=base)
+
+
+def _lines(stream: IO[bytes], cap: int) -> Iterator[tuple[int, bytes | GsrError]]:
+    """Numbered lines of at most ``cap`` bytes; a longer line becomes an error and is skipped whole."""
+    number = 0
+    while True:
+        line = stream.readline(cap + 1)
+        if not line:
+            return
+        number += 1
+        if len(line) > cap and not line.endswith(b"\n"):
+            while True:  # skip the rest of the oversized line without holding it
+                rest = stream.readline(1 << 20)
+                if not rest or rest.endswith(b"\n"):
+                    break
+            yield number, InputError(f"the line is longer than the limit of {cap} bytes "
+                                     "(raise it with GSR_SYM_MAX_BYTES)", where=f"line {number}")
+            continue
+        yield number, line
+
+
+def outcome_dict(o: Outcome, *, key: str | None = None, value: Any = None) -> dict[str, Any]:
+    """An outcome as the JSON object ``verify --json`` prints (a report or an error object)."""
+    head = {key: value} if key is not None else {}
+    if o.error is not None:
+        return {**head, **error_object(o.error)}
+    assert o.report is not None and o.plan is not None
+    return {**head, "name": o.plan.name, **o.report.to_dict()}
+
+
+def dumps_line(obj: dict[str, Any]) -> str:
+    return json.dumps(obj, separators=(",", ":")) + "\n"
+
+
+_dump = json.JSONEncoder(separators=(",", ":")).encode
+
+
+class ReportWriter:
+    """Writes outcomes as compact JSON lines, byte for byte what :func:`dumps_line` of
+    :func:`outcome_dict` gives, but fast: the JSON of a step (all but its index and progress) and
+    of a final scene graph is memoised, since the plans of one task repeat both."""
+
+    def __init__(self, limit: int = 1 << 16) -> None:
+        self._steps: dict[tuple, str] = {}
+        self._graphs: dict[tuple, tuple] = {}
+        self._limit = limit
+
+    def line(self, o: Outcome, *, key: str | None = None, value: Any = None) -> str:
+        head = f"{_dump(key)}:{_dump(value)}," if key is not None else ""
+        if o.error is not None:
+            return "{" + head + _dump(error_object(o.error))[1:] + "\n"
+        r, pf = o.report, o.plan
+        assert r is not None and pf is not None
+        p = r.problem
+        steps = ",".join(self._step(s) for s in r.steps)
+        return ("{" + head + f'"name":{_dump(pf.name)},"valid":{_b(r.valid)},'
+                f'"goal_satisfied":{_dump(r.goal_satisfied)},"success":{_b(r.success)},'
+                f'"progress":{_dump(r.progress)},"initial_progress":{_dump(r.initial_progress)},'
+                f'"first_failure":{_dump(r.first_failure)},"ended":{_b(r.ended)},"mode":{_dump(r.mode)},'
+                f'"goal":{_dump(p.goal_formula.text if p.goal_formula else None)},'
+                f'"instruction":{_dump(p.instruction)},"steps":[{steps}],'
+                f'"final_scene_graph":{self._graph(r)}' + "}\n")
+
+    def _step(self, s) -> str:
+        body_key = s[1:10] + (s[12],)
+        body = self._steps.get(body_key)
+        if body is None:
+            d = s.to_dict()
+            del d["index"], d["progress"], d["satisfied"]
+            body = _dump(d)[1:-1]
+            if len(self._steps) < self._limit:
+                self._steps[body_key] = body
+        return f'{{"index":{s.index},{body},"progress":{_dump(s.progress)},"satisfied":{_b(s.satisfied)}}}'
+
+    def _graph(self, r: PlanReport) -> str:
+        k = (id(r.problem), r.final_state)
+        hit = self._graphs.get(k)
+        if hit is None or hit[0] is not r.problem:
+            hit = (r.problem, _dump(r.final_graph.to_dict()))
+            if len(self._graphs) < self._limit:
+                self._graphs[k] = hit
+        return hit[1]
+
+
+def _b(x: bool) -> str:
+    return "true" if x else "false"
+
+
+__all__ = ["BatchVerifier", "Outcome", "ReportWriter", "error_object", "outcome_dict", "summary_exit"]
