@@ -3,7 +3,7 @@ execute from the observed scene, and the action grammar (EBNF) for constrained d
 
 The observed scene graph (``info["graph"]``, repaired when noise made it inconsistent) is
 compiled with the task's goal; the verifier then says which commands apply.  Rank decoding
-scores those and END; feedback decoding asks the verifier about a proposed action before the
+scores those (END when the verifier accepts it, i.e. the goal holds, as in SayCan's affordances); feedback decoding asks the verifier about a proposed action before the
 policy commits to it.
 """
 
@@ -35,13 +35,17 @@ class ActionSpace:
     _state: Any
 
     def executable(self) -> list[str]:
-        """The commands the verifier executes without error from this state, then END."""
+        """The commands the verifier executes without error from this state, END among them only
+        when the verifier accepts it (the goal holds: it rejects a premature END); END alone when
+        nothing else applies."""
+        if self._verifier is None:
+            return [*self.commands, "END"]
         out = []
-        for c in self.commands:
+        for c in (*self.commands, "END"):
             r = self._verifier.step(self._state, c).report
             if r.valid and r.error is None:
                 out.append(c)
-        return out + ["END"]
+        return out or ["END"]
 
     def check(self, reply: str) -> Check:
         if self._verifier is None:
@@ -51,8 +55,26 @@ class ActionSpace:
         return Check(ok, "" if ok else r.message)
 
 
-def action_space(task: Any, info: dict[str, Any]) -> ActionSpace:
-    """The action space of the observation in ``info`` for GSR-Bench task ``task``."""
+def grounded_goal(task: Any, info: dict[str, Any]) -> str:
+    """The task's goal grounded once on the first observation (``initially`` and the roles keep
+    their meaning at later steps), as PDDL over the ids; the task's own goal if it does not compile."""
+    from gsr_sym.bench.noise import repair
+    from gsr_sym.bench.policies import _observation
+    from gsr_sym.compile import compile_graph
+    from gsr_sym.pddl.formula import to_pddl
+    from gsr_sym.resources import resolve_domain
+
+    try:
+        graph = repair(_observation(info), resolve_domain("gsr").taxonomy)
+        p0 = compile_graph(graph, goal=task.goal, name=task.id)
+    except GsrError:
+        return task.goal
+    return to_pddl(p0.goal) if p0.goal is not None else "(and)"
+
+
+def action_space(task: Any, info: dict[str, Any], goal: str | None = None) -> ActionSpace:
+    """The action space of the observation in ``info`` for GSR-Bench task ``task``; ``goal``: the
+    goal grounded on the first observation (:func:`grounded_goal`), else the task's own."""
     from gsr_sym.bench.noise import repair
     from gsr_sym.bench.policies import _observation
     from gsr_sym.compile import compile_graph
@@ -63,7 +85,7 @@ def action_space(task: Any, info: dict[str, Any]) -> ActionSpace:
     graph = repair(_observation(info), resolve_domain("gsr").taxonomy)
     ids = tuple(n.id for n in graph.nodes)
     try:
-        problem = compile_graph(graph, goal=task.goal, name=task.id)
+        problem = compile_graph(graph, goal=goal or task.goal, name=task.id)
     except GsrError:
         return ActionSpace(ids, tuple(f"pick {i}" for i in ids), None, None)
     return ActionSpace(ids, tuple(command_space(graph, problem)), Verifier(problem), problem.init)

@@ -39,6 +39,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                            "the 180 frozen tasks are <suite>-<level>-00 … -19", where="prompt")
         env = bench.make(args.task)
         obs, info = env.reset(seed=0)
+        from gsr_sym.policy.actionspace import grounded_goal
+
+        goal = grounded_goal(env.task, info)
         for a in args.history:
             obs, _, _, _, info = env.step(a)
         messages = template.messages(scene=obs["scene"], instruction=obs["instruction"], history=args.history,
@@ -49,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             for m in messages:
                 print(f"[{m['role']}]\n{m['content']}\n")
         if args.candidates:
-            print("[candidates]\n" + "\n".join(action_space(env.task, info).executable()))
+            print("[candidates]\n" + "\n".join(action_space(env.task, info, goal).executable()))
     except GsrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from gsr_sym.actions import extract
-from gsr_sym.policy.actionspace import action_space, grammar
+from gsr_sym.policy.actionspace import action_space, grammar, grounded_goal
 from gsr_sym.policy.errors import LMError
 from gsr_sym.policy.prompt import Template
 
@@ -70,11 +70,13 @@ class LMPolicy:
     calls: int = 0
     retries: int = 0
     _task: Any = None
+    _goal: str | None = None
     _history: list[str] = field(default_factory=list)
     _step: int = 0
 
     def reset(self, task: Any, observation: dict[str, Any], info: dict[str, Any]) -> None:
         self._task = task
+        self._goal = grounded_goal(task, info) if self.decoding.mode in ("rank", "feedback") else None
         self._history = []
         self._step = 0
 
@@ -98,7 +100,7 @@ class LMPolicy:
     def act(self, observation: dict[str, Any], info: dict[str, Any]) -> str:
         mode = self.decoding.mode
         if mode == "rank":
-            space = action_space(self._task, info)
+            space = action_space(self._task, info, self._goal)
             cands = space.executable()
             self.calls += 1
             scores = self.model.score(self.messages(observation), cands, mean=self.decoding.score == "mean")
@@ -108,7 +110,7 @@ class LMPolicy:
         elif mode == "free":
             reply = self._generate(self.messages(observation))
         else:  # feedback
-            space = action_space(self._task, info)
+            space = action_space(self._task, info, self._goal)
             feedback: list[tuple[str, str]] = []
             while True:
                 reply = self._generate(self.messages(observation, feedback))

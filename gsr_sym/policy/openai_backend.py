@@ -23,6 +23,9 @@ class OpenAIModel:
     timeout: float = 120.0
     api_key: str = ""
     template: str | None = None
+    #: what this backend cannot do (checked when a policy is made)
+    can_score = False
+    can_constrain = False
 
     def generate(self, messages: list[dict[str, str]], *, max_new_tokens: int = 24, temperature: float = 0.0,
                  seed: int = 0, grammar: str | None = None) -> str:

@@ -98,7 +98,10 @@ def make_lm_policy(spec: str, *, seed: int = 0) -> LMPolicy:
             raise LMError(f"option '{key}' must be a number, got '{value}'", where=spec) from None
     decoding = Decoding(**kwargs)
     model = load_backend(s)
-    if decoding.mode == "rank" and not hasattr(model, "score"):
-        raise LMError("rank decoding needs a local model", where=spec)
+    if decoding.mode == "rank" and not getattr(model, "can_score", True):
+        raise LMError("rank decoding needs a local model (hf:<dir> or smollm2): a chat server gives no "
+                      "log-likelihood of a given text", where=spec)
+    if decoding.mode == "grammar" and not getattr(model, "can_constrain", True):
+        raise LMError("grammar decoding needs a local model (hf:<dir> or smollm2)", where=spec)
     template = load_template(opts.get("template") or getattr(model, "template", None) or "gsr")
     return LMPolicy(model, template, decoding, spec=spec)

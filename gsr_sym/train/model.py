@@ -76,3 +76,15 @@ def write_policy_file(folder: str | Path, *, template: str, **extra: Any) -> Non
 
 def n_params(model: Any) -> int:
     return sum(p.numel() for p in model.parameters())
+
+
+def save_scratch(folder: str | Path, texts: Iterable[str], scratch: ScratchModel | None = None, *,
+                 seed: int = 0) -> Path:
+    """Build an untrained scratch model over a tokenizer trained on ``texts`` and save both to
+    ``folder`` (loadable as ``hf:<folder>``): the stand-in for tests, docs and benchmarks."""
+    model, tok = build(ModelSpec(source="scratch", scratch=scratch or ScratchModel()), texts=texts, seed=seed)
+    folder = Path(folder)
+    model.save_pretrained(str(folder))
+    tok.save_pretrained(str(folder))
+    write_policy_file(folder, template="engine", stage="untrained", params=n_params(model))
+    return folder

@@ -65,6 +65,11 @@ def run_sft(cfg: SFTConfig, *, dry_run: bool = False, max_steps: int | None = No
     from trl import SFTTrainer
 
     t = cfg.train
+    if dry_run and not torch.cuda.is_available():  # the GPU recipe's precision and device, on a CPU
+        import dataclasses
+
+        t = dataclasses.replace(t, bf16=False, use_cpu=True, gradient_checkpointing=False, threads=1,
+                                max_length=min(t.max_length, 1024))
     torch.set_num_threads(max(1, t.threads))
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,207 @@
+"""Language-model policies: prompts, specs, the hf backend's rank scoring (KV cache reuse), grammar,
+feedback and the embedded SmolLM2, all on real transformers models (tiny ones built from a config)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("transformers")
+
+from gsr_sym import bench  # noqa: E402
+from gsr_sym.actions import ParseStatus, parse_reply  # noqa: E402
+from gsr_sym.policy import LMError, load_template, make_lm_policy, parse_spec  # noqa: E402
+from gsr_sym.policy.actionspace import action_space, grammar  # noqa: E402
+from gsr_sym.train.config import ScratchModel  # noqa: E402
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+TINY = ScratchModel(hidden_size=64, layers=2, heads=4, kv_heads=2, intermediate_size=128, vocab_size=400)
+
+
+def _texts() -> list[str]:
+    out = []
+    for t in ("sod-easy-00", "sas-simple-00", "gcg-simple-00"):
+        env = bench.make(t)
+        obs, _ = env.reset(seed=0)
+        msgs = load_template("engine").messages(scene=obs["scene"], instruction=obs["instruction"])
+        out += [m["content"] for m in msgs] + [f"pick {i}" for i in obs["objects"]] + ["END"]
+    return out * 3
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    from gsr_sym.train.model import save_scratch
+
+    return save_scratch(tmp_path_factory.mktemp("tiny") / "model", _texts(), TINY, seed=0)
+
+
+# -- prompts --------------------------------------------------------------------------------------
+
+def test_engine_template_is_the_data_engine_prompt(tmp_path):
+    from gsr_sym.data import SetPlan, run
+
+    run(tmp_path / "d", SetPlan(samples=120, seed=0, per_scene=120), workers=1, progress=False)
+    rows = [json.loads(x) for x in (tmp_path / "d" / "shards" / "part-00000.jsonl").read_text().splitlines()]
+    row = next(r for r in rows if r["kind"] == "planning")
+    user = row["messages"][1]["content"]
+    scene = user.removeprefix("Scene graph:\n").split("\nTask: ")[0]
+    msgs = load_template("engine").messages(scene=scene, instruction=row["instruction"])
+    assert msgs == row["messages"][:2]
+
+
+def test_gsr_template_shows_history_vocabulary_and_one_action():
+    t = load_template("gsr")
+    m = t.messages(scene="objects: a (cube)", instruction="Do it.", history=["pick a"],
+                   feedback=[("place on b", "b is not in the scene")])
+    user = m[1]["content"]
+    assert "Actions so far: pick a" in user and "exactly one action" in user and "place inside X" in user
+    assert user.endswith('Your action "place on b" was rejected: b is not in the scene\nChoose a different action.')
+    assert "Actions so far: none" in t.messages(scene="s", instruction="i")[1]["content"]
+
+
+def test_template_file_errors(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('system = "s"\nuser = "{scene} {colour}"\nfeedback = "f"\n')
+    with pytest.raises(LMError, match=r"unknown placeholder \{colour\}"):
+        load_template(str(bad))
+    with pytest.raises(LMError, match="did you mean 'engine'"):
+        load_template("engin")
+
+
+def test_prompt_cli(capsys):
+    from gsr_sym.policy.cli import main
+
+    assert main(["sas-complex-00", "--candidates"]) == 0
+    out = capsys.readouterr().out
+    assert "Task: Transfer all objects from the box into the middle drawer." in out
+    assert "close cabinet_1_drawer_top" in out.split("[candidates]")[1]
+    assert main(["sod-easy-20"]) == 2
+    assert "did you mean" in capsys.readouterr().err
+
+
+# -- specs ----------------------------------------------------------------------------------------
+
+def test_spec_parsing_and_errors():
+    s = parse_spec("openai:http://127.0.0.1:8000/v1#m?mode=feedback&k=2")
+    assert (s.backend, s.target, s.options) == ("openai", "http://127.0.0.1:8000/v1#m", (("mode", "feedback"), ("k", "2")))
+    with pytest.raises(LMError, match="did you mean 'smollm2'"):
+        parse_spec("smolm2")
+    with pytest.raises(LMError, match="unknown option 'mdoe' \\(did you mean 'mode'\\?\\)"):
+        parse_spec("smollm2?mdoe=rank")
+    with pytest.raises(LMError, match="model name after '#'"):
+        parse_spec("openai:http://127.0.0.1:8000/v1")
+    with pytest.raises(LMError, match="unknown mode 'rnak'"):
+        make_lm_policy("hf:/nonexistent?mode=rnak")
+    with pytest.raises(LMError, match="no such model folder"):
+        make_lm_policy("hf:/nonexistent")
+
+
+def test_make_policy_knows_lm_specs(tiny):
+    from gsr_sym.bench.policies import PolicyError, make_policy
+
+    pol = make_policy(f"hf:{tiny}?mode=rank")
+    assert pol.settings()["mode"] == "rank" and pol.settings()["template"] == "engine"
+    with pytest.raises(PolicyError, match="hf:<dir>, smollm2"):
+        make_policy("gpt4")
+
+
+# -- the hf backend ----------------------------------------------------------------------------------
+
+def test_rank_scores_with_the_kv_cache_equal_a_full_forward(tiny):
+    from gsr_sym.policy.hf import load
+
+    m = load(tiny)
+    msgs = load_template("engine").messages(scene="objects: red_cube_1 (cube, red)", instruction="Pick it.")
+    cands = ["pick red_cube_1", "END", "place inside red_box", "open cabinet_1_drawer_top"]
+    fast = m.score(msgs, cands)
+    prompt = m.prompt_ids(msgs)
+    for c, got in zip(cands, fast):
+        ids = m.tokenizer(c + m.end_text, add_special_tokens=False)["input_ids"]
+        with torch.inference_mode():
+            logp = torch.log_softmax(m.model(torch.tensor([prompt + ids])).logits[0].float(), -1)
+        want = sum(float(logp[len(prompt) - 1 + j, t]) for j, t in enumerate(ids))
+        assert got == pytest.approx(want, abs=1e-3)
+    assert m.score(msgs, cands, mean=True)[1] == pytest.approx(fast[1] / len(m.tokenizer("END" + m.end_text)["input_ids"]))
+
+
+def test_grammar_decoding_emits_one_command_over_the_scene_ids(tiny):
+    from gsr_sym.bench.runner import run_episode
+
+    ep = run_episode("sod-easy-00", 0, 0.0, f"hf:{tiny}?mode=grammar", max_steps=3)
+    ids = set(bench.make("sod-easy-00").reset(seed=0)[0]["objects"])
+    for r in ep.reports:
+        p = parse_reply(r["text"], ids)
+        assert p.status is ParseStatus.OK, r["text"]
+    g = grammar(["a_1", "b"])
+    assert '"a_1" | "b"' in g and '"END"' in g
+
+
+def test_rank_decoding_takes_only_executable_actions(tiny):
+    from gsr_sym.bench.runner import run_episode
+
+    ep = run_episode("sas-complex-00", 0, 0.0, f"hf:{tiny}?mode=rank", max_steps=4)
+    assert all(r["valid"] for r in ep.reports)
+    env = bench.make("sas-complex-00")
+    obs, info = env.reset(seed=0)
+    ex = action_space(env.task, info).executable()
+    assert "open cabinet_1_drawer_middle" not in ex and "close cabinet_1_drawer_top" in ex
+    assert "END" not in ex  # the verifier rejects a premature END
+
+
+def test_feedback_puts_the_verifiers_explanation_into_the_prompt(tiny):
+    pol = make_lm_policy(f"hf:{tiny}?mode=feedback&k=2&max_new_tokens=6")
+    env = bench.make("sas-complex-00")
+    obs, info = env.reset(seed=0)
+    pol.reset(env.task, obs, info)
+    seen = []
+    original = pol.model.generate
+
+    def spy(messages, **kw):
+        seen.append(messages[1]["content"])
+        return original(messages, **kw)
+
+    pol.model.generate = spy
+    try:
+        reply = pol.act(obs, info)
+    finally:
+        pol.model.generate = original
+    verdict = action_space(env.task, info).check(reply)
+    assert len(seen) == (1 if verdict.valid else 3)
+    if len(seen) > 1:  # an untrained model's first reply is rejected: its explanation is in the retry
+        assert "was rejected:" in seen[1] and "was rejected:" not in seen[0]
+
+
+def test_sampling_is_deterministic_under_a_seed(tiny):
+    from gsr_sym.bench.runner import run_episode
+
+    spec = f"hf:{tiny}?mode=free&temperature=1.0&max_new_tokens=8"
+    a = run_episode("sod-easy-01", 0, 0.0, spec, max_steps=2)
+    b = run_episode("sod-easy-01", 0, 0.0, spec, max_steps=2)
+    assert [r["text"] for r in a.reports] == [r["text"] for r in b.reports]
+
+
+# -- the embedded default -----------------------------------------------------------------------------
+
+def test_smollm2_embedded_default_runs_offline():
+    pytest.importorskip("gguf")
+    from gsr_sym.policy.smollm2 import gguf_path, plain_checkpoint
+
+    assert gguf_path().suffix == ".gguf"
+    folder = plain_checkpoint()  # converted once, then cached
+    assert "quantization_config" not in json.loads((folder / "config.json").read_text())
+    from gsr_sym.bench.runner import run_episode
+
+    ep = run_episode("sod-easy-00", 0, 0.0, "smollm2?mode=rank&score=mean", max_steps=1)
+    assert ep.steps == 1 and ep.reports[0]["valid"]
+
+
+def test_import_gsr_sym_policy_does_not_import_torch():
+    code = "import sys, gsr_sym.policy, gsr_sym.train, gsr_sym.bench.policies; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

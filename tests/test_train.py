@@ -1,0 +1,171 @@
+"""The training pipeline in miniature: data-engine samples -> SFT (TRL SFTTrainer) -> GRPO (TRL
+GRPOTrainer on the verifier's rewards) -> the checkpoint as a GSR-Bench policy; the GPU recipe's dry run;
+config errors.  A model of a few hundred thousand parameters, a few hundred samples, a few steps."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch")
+pytest.importorskip("trl")
+
+from gsr_sym.actions import ParseStatus, parse_reply  # noqa: E402
+from gsr_sym.train import TrainError, load_grpo, load_sft  # noqa: E402
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+ROOT = Path(__file__).resolve().parent.parent
+
+SFT_TOML = """
+out = "{out}"
+[model]
+source = "scratch"
+[model.scratch]
+architecture = "qwen3"
+hidden_size = 96
+layers = 2
+heads = 4
+kv_heads = 2
+intermediate_size = 256
+vocab_size = 600
+[data]
+folders = ["{data}"]
+kinds = ["planning"]
+[train]
+learning_rate = 3e-3
+warmup_ratio = 0.05
+max_steps = 30
+batch_size = 2
+max_length = 1024
+logging_steps = 1
+save_steps = 15
+"""
+
+GRPO_TOML = """
+out = "{out}"
+init = "{init}"
+eval_samples = 4
+eval_split = "train"
+[data]
+folders = ["{data}"]
+[rewards]
+step = 1.0
+grounding = 1.0
+termination = 1.0
+progress = 0.5
+[reward_options]
+penalty = 0.5
+[train]
+learning_rate = 1e-4
+max_steps = 2
+batch_size = 8
+num_generations = 4
+max_completion_length = 8
+logging_steps = 1
+save_steps = 100
+"""
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory) -> Path:
+    from gsr_sym.data import SetPlan, run
+
+    out = tmp_path_factory.mktemp("data") / "set"
+    run(out, SetPlan(samples=960, seed=0, per_scene=240), workers=1, progress=False)  # 4 scenes, ~200 planning rows
+    return out
+
+
+@pytest.fixture(scope="module")
+def sft(tmp_path_factory, data) -> Path:
+    from gsr_sym.train.sft import run_sft
+
+    root = tmp_path_factory.mktemp("sft")
+    (root / "c.toml").write_text(SFT_TOML.format(out=root / "run", data=data))
+    return run_sft(load_sft(root / "c.toml"))
+
+
+def _log(folder: Path) -> list[dict]:
+    return [json.loads(x) for x in (folder / "log.jsonl").read_text().splitlines()]
+
+
+def test_sft_loss_falls_and_the_checkpoint_is_a_policy(sft):
+    run = sft.parent
+    losses = [r["loss"] for r in _log(run) if "loss" in r]
+    assert len(losses) == 30
+    assert sum(losses[-5:]) / 5 < 0.6 * sum(losses[:5]) / 5
+    summary = json.loads((run / "summary.json").read_text())
+    assert 1e5 < summary["params"] < 1e6  # a few hundred thousand parameters
+    assert json.loads((sft / "gsr_policy.json").read_text())["template"] == "engine"
+
+    from gsr_sym import bench
+    from gsr_sym.bench.runner import run_episode
+
+    for task in ("sod-easy-00", "sas-simple-00"):
+        ids = set(bench.make(task).reset(seed=0)[0]["objects"])
+        ep = run_episode(task, 0, 0.0, f"hf:{sft}?mode=free&max_new_tokens=12", max_steps=3)
+        parsed = [parse_reply(r["text"], ids).status for r in ep.reports]
+        assert ParseStatus.UNPARSEABLE not in parsed and ParseStatus.UNKNOWN_ACTION not in parsed, \
+            [r["text"] for r in ep.reports]
+        ranked = run_episode(task, 0, 0.0, f"hf:{sft}?mode=rank", max_steps=3)
+        assert all(r["valid"] for r in ranked.reports)
+
+
+def test_sft_resumes_from_its_last_checkpoint(tmp_path, data):
+    from gsr_sym.train.sft import run_sft
+
+    (tmp_path / "c.toml").write_text(SFT_TOML.format(out=tmp_path / "run", data=data).replace(
+        "save_steps = 15", "save_steps = 2").replace("hidden_size = 96", "hidden_size = 32"))
+    cfg = load_sft(tmp_path / "c.toml")
+    run_sft(cfg, max_steps=2)
+    run_sft(cfg, max_steps=3)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["resumed_from"].endswith("checkpoint-2") and summary["global_step"] == 3
+
+
+def test_grpo_logs_every_reward_component_and_reloads(tmp_path, data, sft):
+    from gsr_sym.train.grpo import run_grpo
+
+    (tmp_path / "g.toml").write_text(GRPO_TOML.format(out=tmp_path / "grpo", init=sft, data=data))
+    final = run_grpo(load_grpo(tmp_path / "g.toml"))
+    rows = [r for r in _log(tmp_path / "grpo") if "reward" in r]
+    assert len(rows) == 2
+    for name in ("step_reward", "grounding_reward", "termination_reward", "progress_reward"):
+        assert f"rewards/{name}/mean" in rows[0]
+    ev = json.loads((tmp_path / "grpo" / "eval.json").read_text())
+    assert set(ev) == {"before", "after"} and -3 <= ev["after"]["sampled_total"] <= 3
+    from gsr_sym.bench.runner import run_episode
+
+    ep = run_episode("sod-easy-00", 0, 0.0, f"hf:{final}?mode=rank", max_steps=2)
+    assert ep.steps == 2 and all(r["valid"] for r in ep.reports)
+
+
+def test_gpu_recipe_dry_run_on_a_tiny_qwen3(tmp_path, data):
+    from gsr_sym.train.sft import run_sft
+
+    cfg = load_sft(ROOT / "configs" / "gpu-sft-qwen3-8b.toml", out=str(tmp_path / "dry"))
+    assert (cfg.model.source, cfg.lora.r, cfg.lora.alpha, cfg.train.learning_rate) == ("Qwen/Qwen3-8B", 8, 32, 1e-4)
+    assert cfg.train.batch_size * cfg.train.grad_accum * 2 == 128 and cfg.train.epochs == 20
+    cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(data),), max_samples=40),
+                              train=dataclasses.replace(cfg.train, bf16=False, use_cpu=True, max_length=1024))
+    final = run_sft(cfg, dry_run=True)
+    assert (final / "adapter_config.json").is_file()  # LoRA, as on the GPU
+    assert json.loads((tmp_path / "dry" / "summary.json").read_text())["global_step"] == 2
+
+
+def test_config_errors(tmp_path):
+    (tmp_path / "c.toml").write_text('out = "x"\n[train]\nlearnig_rate = 1\n')
+    with pytest.raises(TrainError, match="unknown key 'learnig_rate' \\(did you mean 'learning_rate'\\?\\)"):
+        load_sft(tmp_path / "c.toml")
+    (tmp_path / "g.toml").write_text('[rewards]\nstep = 1.0\n[reward_options]\npenalty = 0.5\n')
+    from gsr_sym.train.grpo import reward_functions
+
+    cfg = load_grpo(tmp_path / "g.toml")
+    with pytest.raises(TrainError, match="'penalty' is used by none"):
+        reward_functions(cfg.rewards, cfg.reward_options)
+    from gsr_sym.train.cli import main
+
+    assert main(["sft", "--config", str(tmp_path / "missing.toml")]) == 2
