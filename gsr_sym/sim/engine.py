@@ -89,8 +89,9 @@ class Engine:
 
     world: World
     seed: int = 0
-    settle_steps: int = 120
-    stats: dict[str, float] = field(default_factory=lambda: {"ik_calls": 0, "ik_seconds": 0.0})
+    settle_steps: int = 60
+    stats: dict[str, float] = field(default_factory=lambda: {"ik_calls": 0, "ik_solves": 0, "ik_seconds": 0.0,
+                                                             "checks": 0, "check_seconds": 0.0})
 
     def waypoints(self, schema: str, args: tuple[str, ...]) -> list[skills.Waypoint]:
         """RetrieveWaypoints + FilterByAction: the skill's waypoints grounded in the current poses."""
@@ -156,6 +157,8 @@ class Engine:
                 cause = f.cause
                 break
         w.settle(self.settle_steps)
+        self.stats["checks"] += checker.checks
+        self.stats["check_seconds"] += checker.seconds
         if cause is None and w.grasp is not None and not self._held_ok():
             cause = "grasp_lost"
         return ActionLog(command, SKILLS[schema], cause is None, cause, tuple(logs), w.sim_steps - steps0,
@@ -165,6 +168,7 @@ class Engine:
     def _ik(self, pos, orn, rest=None, **tol: float) -> motion.IKResult:
         r = motion.solve_ik(self.world, pos, orn, rest=rest, **tol)
         self.stats["ik_calls"] += r.calls
+        self.stats["ik_solves"] += 1
         self.stats["ik_seconds"] += r.seconds
         return r
 
@@ -315,13 +319,13 @@ class Engine:
             if steps % FOLLOW_IK_EVERY == 0:
                 ls = p.getLinkState(art.body, art.link, computeForwardKinematics=True)
                 tp, to = p.multiplyTransforms(ls[4], ls[5], *rel)
+                if art.role == "lid":  # the pinch turns about the tab: keep the hand level, follow the tab
+                    to = eo
                 r = motion.solve_ik(w, tp, to, rest=w.arm(), refine=1, pos_tol=0.01, rot_tol=0.1)
                 self.stats["ik_calls"] += r.calls
-                q = r.q
-                if q is None:  # keep the best effort (logged as tracking error)
-                    worst = max(worst, r.pos_err)
-                else:
-                    w.set_arm(q)
+                if r.q is not None:
+                    w.set_arm(r.q)
+                worst = max(worst, math.dist(w.ee()[0], tp))  # logged: how closely the hand kept the handle
                 if abs(w.joint_value(node, knob=knob) - target) < tol * 0.5:
                     break
         value = w.joint_value(node, knob=knob)

@@ -31,6 +31,7 @@ FRONT_BASE_ABOVE = 0.15  # m: for a level hand the base stands this much above t
 LIFT = 0.14          # m lifted after a pick
 BASE_REACH = 0.5     # m from the base to a top-down target
 BASE_CLEAR = 0.15    # m from a furniture edge to the base
+TORSO_BELOW = 0.25   # m: a top-down target at most this far above the base
 TOP_CONTACT = 0.008  # m: grasp frame above the top in a top contact grasp
 MAX_OPENING = 0.08
 GRASP_DEPTH = 0.015  # m: the grasp frame below an item's top
@@ -112,7 +113,8 @@ def base_for_top(world: World, target: tuple[float, float, float], furniture: st
     else:
         y = max(ty + BASE_REACH, hi[1] + BASE_CLEAR)
         yaw = -math.pi / 2
-    z = max(0.0, hi[2] - 0.05) if furniture is not None else max(0.0, tz - 0.1)
+    # the torso: at the furniture's top, raised for a high target (an upright lid's handle)
+    z = max(0.0, hi[2] - 0.05, tz - TORSO_BELOW) if furniture is not None else max(0.0, tz - 0.1)
     return (tx, y, z), yaw
 
 
@@ -382,9 +384,17 @@ def articulate(world: World, node: str, *, knob: bool, target: float) -> list[Wa
     art = (world.knobs if knob else world.joints)[node]
     owner = world.graph.parent_of(node) or node
     touch = frozenset({node, owner})
+    yaws: tuple[float, ...] = ()
     if approach == "top":
-        base = base_for_top(world, pose[0], _furniture_of(world, node))
+        # stand on the side of the box's centre (the handle's side when closed)
+        blo, bhi = world.shell(node)
+        centre = ((blo[0] + bhi[0]) / 2, (blo[1] + bhi[1]) / 2, pose[0][2])
+        base = base_for_top(world, (pose[0][0], centre[1], pose[0][2]), _furniture_of(world, node))
+        r = p.getMatrixFromQuaternion(pose[1])
+        yaw = math.atan2(r[3], r[0])
+        yaws = (yaw, yaw + math.pi)  # the tab is symmetric: either wrist turn
         pre = _raise(pose, APPROACH)
+        pose = (pose[0], None)
         back = (0.0, 0.0, APPROACH)
     else:
         front_y = world.shell(owner)[0][1]
@@ -399,7 +409,8 @@ def articulate(world: World, node: str, *, knob: bool, target: float) -> list[Wa
     width = 0.028 if art.role in ("knob", "lid") else 0.019
     return [Waypoint("base", "base", base=base),
             Waypoint("gripper", "open", width=MAX_OPENING),
-            Waypoint("free", "prehandle", pose=pre),
+            Waypoint("free", "prehandle", pose=pre, yaws=yaws,
+                     probe=tuple(a - b for a, b in zip(pose[0], pre[0])) if yaws else None, probe_touch=touch),
             Waypoint("cartesian", "handle", pose=pose, touch=touch),
             Waypoint("gripper", "grip", width=width, touch=touch),
             Waypoint("follow_joint", "follow", joint=(node, knob, target), touch=touch),
