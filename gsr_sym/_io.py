@@ -15,6 +15,8 @@ that overflows to infinity, and the non-JSON constants ``NaN``/``Infinity``.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import json
 import math
 import os
@@ -207,6 +209,23 @@ def loads_json(text: str | bytes, *, where: str, error: type[GsrError] = GsrErro
 def read_json(path: str | Path, *, cap: int | None = None, error: type[GsrError] = GsrError) -> Any:
     """The strict-JSON value of a regular file (bounded read; see :func:`loads_json`)."""
     return loads_json(read_text(path, cap=cap, error=error), where=shown(os.fspath(path)), error=error)
+
+
+@contextlib.contextmanager
+def paused_gc(size: int, threshold: int = 20_000):
+    """Pause the cyclic garbage collector while a large input (``size`` items) is built.
+
+    Building a 100k-node graph allocates millions of containers, none of them in a cycle; the
+    collector's passes over them cost a fifth of the time and grow faster than the input.
+    Small inputs leave the collector alone; it is re-enabled (if it was on) on the way out."""
+    if size < threshold or not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 def write_atomic(path: str | Path, text: str | bytes) -> None:

@@ -223,6 +223,14 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
     """
     if isinstance(bundle, str):
         bundle = resolve_domain(bundle)
+    from gsr_sym._io import paused_gc
+
+    with paused_gc(len(graph.nodes)):
+        return _compile(graph, bundle, goal, instruction, name)
+
+
+def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, instruction: str | None,
+             name: str) -> Problem:
     domain, tax = bundle.domain, bundle.taxonomy
     cats: dict[str, Category] = {}
     for n in graph.nodes:
@@ -268,47 +276,54 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
         fluent.add(("holding", held))
     else:
         fluent.add(("handempty",))
+    statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     for n in graph.nodes:
         x, cat = ids[n.id], cats[n.id]
-        where = f"node '{n.id}'"
+        flags = statics_of.get(cat.name)
+        if flags is None:
+            flags = statics_of[cat.name] = tuple(
+                [f for f in ("support", "container", "openable") if getattr(cat, f)]
+                + (["packable"] if cat.packable and cat.movable else []))
+        for flag in flags:
+            static.add((flag, x))
         if x not in contained:
             fluent.add(("uncontained", x))
         if x != held and (x not in on_top or cat.kind == "furniture"):
             fluent.add(("clear", x))
-        for flag in ("support", "container", "openable"):
-            if getattr(cat, flag):
-                static.add((flag, x))
-        if cat.packable and cat.movable:
-            static.add(("packable", x))
-        for word in ("open", "closed"):
-            if word in n.states and not cat.openable:
-                kind = "has no lid or door" if not cat.lidless else "has no lid (it is always open)"
-                raise CompileError(f"state '{word}': a {cat.name} {kind}", where=where)
-        for word in ("on", "off"):
-            if word in n.states and not cat.switchable:
-                raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
+        states = n.states
+        if states:
+            where = f"node '{n.id}'"
+            for word in ("open", "closed"):
+                if word in states and not cat.openable:
+                    kind = "has no lid or door" if not cat.lidless else "has no lid (it is always open)"
+                    raise CompileError(f"state '{word}': a {cat.name} {kind}", where=where)
+            for word in ("on", "off"):
+                if word in states and not cat.switchable:
+                    raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
+            for word in ("full", "empty", "folded", "unfolded"):
+                if word in states:
+                    fluent.add((STATE_PREDICATES[word], x))
         if cat.openable:
-            fluent.add(("opened", x) if "open" in n.states else ("closed", x))
+            fluent.add(("opened", x) if "open" in states else ("closed", x))
         elif cat.lidless:
             fluent.add(("opened", x))
         if cat.switchable:
-            fluent.add(("turned-on", x) if "on" in n.states else ("turned-off", x))
-        for word in ("full", "empty", "folded", "unfolded"):
-            if word in n.states:
-                fluent.add((STATE_PREDICATES[word], x))
-        if n.color:
-            static.add(("has-color", x, n.color.lower()))
-        drawers = []
-        for p in n.parts:
-            pc = cats[p]
-            if domain.is_subtype(pc.type, "part"):
-                static.add(("part-of", ids[p], x))
-            if pc.openable and pc.kind == "drawer":
-                drawers.append(ids[p])
-        for upper, lower in zip(drawers, drawers[1:]):
-            static.add(("guard", upper, lower))
-        if drawers:
-            static.add(("guard", drawers[0], drawers[0]))
+            fluent.add(("turned-on", x) if "on" in states else ("turned-off", x))
+        color = n.color
+        if color:
+            static.add(("has-color", x, color.lower()))
+        if n.parts:
+            drawers = []
+            for p in n.parts:
+                pc = cats[p]
+                if domain.is_subtype(pc.type, "part"):
+                    static.add(("part-of", ids[p], x))
+                if pc.openable and pc.kind == "drawer":
+                    drawers.append(ids[p])
+            for upper, lower in zip(drawers, drawers[1:]):
+                static.add(("guard", upper, lower))
+            if drawers:
+                static.add(("guard", drawers[0], drawers[0]))
     guarded = {a[2] for a in static if a[0] == "guard"}
     for n in graph.nodes:
         x = ids[n.id]

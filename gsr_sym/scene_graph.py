@@ -374,6 +374,31 @@ def _check_depth(value: Any, where: str, limit: int = MAX_VALUE_DEPTH) -> None:
             stack.extend((x, depth + 1) for x in (v.values() if isinstance(v, dict) else v))
 
 
+_SIMPLE_KEYS = frozenset({"id", "category", "attributes", "states", "parts"})
+_EMPTY_MAP: Mapping[str, Any] = MappingProxyType({})
+
+
+def _simple_node(d: Any) -> Node | None:
+    """The common node (id, category, flat attributes, states, parts) checked in a few operations;
+    None sends it to :func:`node_from_dict`, which checks it in full and names any fault."""
+    if type(d) is not dict or not d.keys() <= _SIMPLE_KEYS:
+        return None
+    nid, cat = d.get("id"), d.get("category")
+    if type(nid) is not str or type(cat) is not str or not cat or len(nid) > MAX_ID or not ID_PATTERN.fullmatch(nid):
+        return None
+    attrs = d.get("attributes")
+    if attrs is not None and (type(attrs) is not dict
+                              or not all(type(v) in (str, int, float, bool) for v in attrs.values())):
+        return None
+    states = d.get("states", ())
+    parts = d.get("parts", ())
+    if type(states) not in (list, tuple) or type(parts) not in (list, tuple) \
+            or not all(type(x) is str for x in states) or not all(type(x) is str for x in parts):
+        return None
+    return Node(nid, cat, MappingProxyType(dict(attrs)) if attrs else _EMPTY_MAP, frozenset(states), tuple(parts),
+                None, None, _EMPTY_MAP)
+
+
 def node_from_dict(d: Any, where: str) -> Node:
     if not isinstance(d, dict):
         raise SceneGraphError(f"a node must be an object, got {_short(d)}", where=where)
@@ -457,7 +482,14 @@ def from_dict(data: Any, *, source: str = "scene graph") -> SceneGraph:
         raise SceneGraphError("missing field 'nodes'", where=source)
     if not isinstance(data["nodes"], list):
         raise SceneGraphError("'nodes' must be a list", where=source)
-    nodes = [node_from_dict(n, f"{source}: nodes[{i}]") for i, n in enumerate(data["nodes"])]
+    from gsr_sym._io import paused_gc
+
+    with paused_gc(len(data["nodes"])):
+        return _from_dict(data, source)
+
+
+def _from_dict(data: dict, source: str) -> SceneGraph:
+    nodes = [_simple_node(n) or node_from_dict(n, f"{source}: nodes[{i}]") for i, n in enumerate(data["nodes"])]
     raw_edges = data.get("edges", [])
     if not isinstance(raw_edges, list):
         raise SceneGraphError("'edges' must be a list", where=source)

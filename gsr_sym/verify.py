@@ -184,6 +184,7 @@ class StepResult(NamedTuple):
 
 _EMPTY = Delta()
 _PARSE_MEMO = 1 << 16
+_MEMO_TEXT = 4096  # longer replies are parsed each time rather than kept
 
 
 class _Where:
@@ -476,7 +477,7 @@ class Verifier:
             hit = self._parsed.get(proposal)
             if hit is None:
                 hit = self._parse(proposal)
-                if len(self._parsed) < _PARSE_MEMO:
+                if len(self._parsed) < _PARSE_MEMO and len(proposal) <= _MEMO_TEXT:  # bounded memory
                     self._parsed[proposal] = hit
             return hit
         return self._parse(proposal)

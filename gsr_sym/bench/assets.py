@@ -28,10 +28,9 @@ class Asset:
 def catalogue() -> dict[str, Asset]:
     """Every asset by name, in file order."""
     path = domains_dir() / "gsr.assets.json"
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as exc:
-        raise TaxonomyError(f"cannot read the asset catalogue: {exc}", where=str(path)) from None
+    from gsr_sym._io import read_json
+
+    data = read_json(path, error=TaxonomyError)
     out: dict[str, Asset] = {}
     for i, a in enumerate(data["assets"]):
         try:

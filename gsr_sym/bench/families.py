@@ -49,9 +49,12 @@ class Family:
 
 
 def _load(path: Path) -> Family:
+    from gsr_sym._io import read_text
+
+    text = read_text(path, error=GoalError)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
+        data = tomllib.loads(text)  # refuses duplicate keys itself
+    except tomllib.TOMLDecodeError as exc:
         raise GoalError(f"cannot read the task family: {exc}", where=str(path)) from None
     for k in data:
         if k not in _KEYS:

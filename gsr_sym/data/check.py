@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gsr_sym.data.samples import recheck
+from gsr_sym.errors import GsrError, shown
 from gsr_sym.data.trajectories import content_hash, eval_hashes
 from gsr_sym.scene_graph import from_dict
 
@@ -27,15 +28,23 @@ class CheckReport:
 
 def _check_file(path: str) -> tuple[int, Counter, list[str], list[tuple[str, str, str]]]:
     n, kinds, fails, keys = 0, Counter(), [], []
-    with open(path, encoding="utf-8") as fh:
+    from gsr_sym._io import loads_json, open_regular
+    from gsr_sym.data.shards import DataError
+
+    with open_regular(path, error=DataError) as fh:
         for lineno, line in enumerate(fh, 1):
-            row = json.loads(line)
+            row = loads_json(line, where=f"{Path(path).name}:{lineno}", error=DataError)
             n += 1
-            kinds[row["kind"]] += 1
-            why = recheck(row)
+            try:
+                kinds[row["kind"]] += 1
+                why = recheck(row)
+                keys.append((row["id"], row["scene_id"], row["split"]))
+            except GsrError as exc:
+                why = f"malformed sample: {exc}"
+            except (KeyError, TypeError, ValueError) as exc:
+                why = f"malformed sample: {type(exc).__name__} {shown(str(exc), 80)}"
             if why:
-                fails.append(f"{Path(path).name}:{lineno} ({row.get('kind')}): {why}")
-            keys.append((row["id"], row["scene_id"], row["split"]))
+                fails.append(f"{Path(path).name}:{lineno} ({shown(str(row.get('kind')) if isinstance(row, dict) else '?', 40)}): {why}")
     return n, kinds, fails, keys
 
 

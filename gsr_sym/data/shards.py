@@ -92,7 +92,13 @@ def load_plan(out: str | Path) -> SetPlan:
     cfg = Path(out) / "config.json"
     if not cfg.is_file():
         raise DataError("not a datagen folder (no config.json)", where=str(out))
-    return SetPlan(**json.loads(cfg.read_text(encoding="utf-8")))
+    from gsr_sym._io import read_json
+
+    data = read_json(cfg, error=DataError)
+    try:
+        return SetPlan(**data)
+    except TypeError as exc:
+        raise DataError(f"malformed config: {exc}", where=str(cfg)) from None
 
 
 def _sha(path: Path) -> str:
