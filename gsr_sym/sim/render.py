@@ -12,7 +12,7 @@ WIDTH, HEIGHT = 320, 240
 
 
 def frame(world: World, *, width: int = WIDTH, height: int = HEIGHT) -> Any:
-    """A PIL image of the scene, seen from above the far side (+y), facing the robot."""
+    """A PIL image of the scene, seen from above the robot's side (-y), turned so the fronts show."""
     from PIL import Image
 
     p = world.p
@@ -28,7 +28,7 @@ def frame(world: World, *, width: int = WIDTH, height: int = HEIGHT) -> Any:
     centre = [(a + b) / 2 for a, b in zip(lo, hi)]
     centre[2] = max(centre[2], 0.5)
     extent = max(hi[0] - lo[0], hi[1] - lo[1], 1.0)
-    view = p.computeViewMatrixFromYawPitchRoll(centre, 0.8 * extent + 0.6, 200, -45, 0, 2)
+    view = p.computeViewMatrixFromYawPitchRoll(centre, 0.8 * extent + 0.6, -30, -55, 0, 2)
     proj = p.computeProjectionMatrixFOV(60, width / height, 0.05, 10.0)
     _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
                                         shadow=0, lightDirection=[0.4, -0.6, 1.0])
