@@ -5,9 +5,10 @@ Stages (each skipped when its output exists, each resumable inside):
 1. ``data``: the data engine's set (48,000 samples from 600 training scenes, seed 0);
 2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder, planning samples);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
-4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random, the planner, SmolLM2
-   zero-shot (free, rank, feedback) on the first 5 tasks of every cell with a 6-step budget,
-   and the trained model after SFT and after GRPO (free and rank) on all 180 tasks;
+4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random and the planner on all 180
+   tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 5 tasks of every cell with a short
+   budget, the trained model after GRPO rank-decoded on all 180 tasks, and after SFT (free, rank)
+   and after GRPO (free) on the first 10 tasks of every cell (the CPU time of the 2-core machine);
 5. ``table``: ``table.md`` and ``results.json``: TP, success and invalid-action rate per cell beside
    the paper's GSR-8B TP.
 
@@ -43,7 +44,7 @@ FEEDBACK_STEPS = 3
 class Run:
     name: str
     policy: str
-    tasks: str  # "all" or "zero-shot" (the first ZERO_SHOT_TASKS of every cell)
+    tasks: str  # "all", "half" (the first 10 tasks of every cell) or "zero-shot" (the first ZERO_SHOT_TASKS)
     max_steps: int | None = None
     workers: int = 1
 
@@ -56,9 +57,9 @@ def runs(out: Path) -> list[Run]:
         Run("smollm2-free", "smollm2?mode=free&max_new_tokens=20", "zero-shot", ZERO_SHOT_STEPS),
         Run("smollm2-rank", "smollm2?mode=rank&score=mean", "zero-shot", ZERO_SHOT_STEPS),
         Run("smollm2-feedback", "smollm2?mode=feedback&k=1&max_new_tokens=16", "zero-shot", FEEDBACK_STEPS),
-        Run("sft-free", f"hf:{sft}?mode=free", "all", workers=2),
-        Run("sft-rank", f"hf:{sft}?mode=rank", "all", workers=2),
-        Run("grpo-free", f"hf:{grpo}?mode=free", "all", workers=2),
+        Run("sft-free", f"hf:{sft}?mode=free&max_new_tokens=12", "half", workers=2),
+        Run("sft-rank", f"hf:{sft}?mode=rank", "half", workers=2),
+        Run("grpo-free", f"hf:{grpo}?mode=free&max_new_tokens=12", "half", workers=2),
         Run("grpo-rank", f"hf:{grpo}?mode=rank", "all", workers=2),
     ]
 
@@ -69,7 +70,8 @@ def _tasks(which: str) -> list[str]:
 
     if which == "all":
         return list(bench.task_ids())
-    return [t for cell in CELLS for t in bench.task_ids(*cell.split("-", 1))[:ZERO_SHOT_TASKS]]
+    n = 10 if which == "half" else ZERO_SHOT_TASKS
+    return [t for cell in CELLS for t in bench.task_ids(*cell.split("-", 1))[:n]]
 
 
 def _log(msg: str) -> None:
@@ -150,7 +152,8 @@ def stage_table(out: Path) -> str:
     lines = ["# GSR-Bench: the trained model beside the baselines and the paper's GSR-8B", "",
              "TP per cell (success rate / invalid-action rate in brackets). SmolLM2 zero-shot rows: the first "
              f"{ZERO_SHOT_TASKS} tasks of every cell with a {ZERO_SHOT_STEPS}-step budget ({FEEDBACK_STEPS} for "
-             "feedback); the other rows: all 180 tasks with the standard budget (2 x optimal + 10).", "",
+             "feedback); sft-free, sft-rank and grpo-free: the first 10 tasks of every cell; random, planner and "
+             "grpo-rank: all 180 tasks; all but SmolLM2 with the standard budget (2 x optimal + 10).", "",
              "| suite | level | " + " | ".join(names) + " | GSR-8B (paper) |",
              "|---|---|" + "---:|" * (len(names) + 1)]
     for cell in CELLS:
@@ -179,6 +182,12 @@ def stage_table(out: Path) -> str:
                       f"| SFT + GRPO | {ev['after']['sampled_total']:.3f} | {ev['after']['greedy_total']:.3f} | "
                       f"{ev['after']['sampled_exact']:.3f} |"]
     text = "\n".join(lines) + "\n"
+    from gsr_sym.train.plots import plot_grpo, plot_sft
+
+    if (out / "sft" / "log.jsonl").is_file():
+        plot_sft(out / "sft", out / "training-sft.png")
+    if (out / "grpo" / "log.jsonl").is_file():
+        plot_grpo(out / "grpo", out / "training-grpo.png")
     write_atomic(out / "table.md", text)
     write_atomic(out / "results.json", json.dumps({"runs": results, "paper_gsr8b": PAPER_GSR8B}, indent=1) + "\n")
     return text

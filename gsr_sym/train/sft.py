@@ -80,6 +80,11 @@ def run_sft(cfg: SFTConfig, *, dry_run: bool = False, max_steps: int | None = No
         arch = spec.scratch.architecture if spec.source == "scratch" else "qwen3"
         spec = ModelSpec(source="scratch", scratch=ScratchModel(**{**to_dict(DRY_RUN_MODEL), "architecture": arch}))
     model, tok = build(spec, texts=_texts(rows[:4000]), seed=t.seed)
+    resume = last_checkpoint(out / "checkpoints")
+    if resume and spec.source == "scratch" and (Path(resume) / "tokenizer.json").is_file():
+        from transformers import AutoTokenizer
+
+        tok = AutoTokenizer.from_pretrained(resume)  # the run's own tokenizer, not a retrained one
     peft_config = None
     if cfg.lora is not None and spec.source == "scratch" and not dry_run:
         raise TrainError("LoRA needs pretrained weights; train a scratch model fully (leave [lora] out)",
@@ -109,7 +114,6 @@ def run_sft(cfg: SFTConfig, *, dry_run: bool = False, max_steps: int | None = No
         dataloader_num_workers=0, dataset_num_proc=None, pad_to_multiple_of=None)
     trainer = SFTTrainer(model=model, args=args, train_dataset=Dataset.from_list(records), processing_class=tok,
                          peft_config=peft_config, callbacks=[log_callback(out / "log.jsonl")])
-    resume = last_checkpoint(out / "checkpoints")
     t0 = time.perf_counter()
     result = trainer.train(resume_from_checkpoint=resume)
     final = out / "final"
