@@ -180,10 +180,11 @@ def _find_bad(value: Any) -> tuple[str, str]:
         if isinstance(v, _Bad):
             return path or "(top level)", v.why
         if isinstance(v, _Flagged):
-            key = f"{path}.{v.duplicate}" if path else v.duplicate
-            return shown(key), f"duplicate key '{shown(v.duplicate)}' (a key may appear once per object)"
+            key = f"{path}.{shown(v.duplicate, 60)}" if path else shown(v.duplicate, 60)
+            return key, f"duplicate key '{shown(v.duplicate)}' (a key may appear once per object)"
         if isinstance(v, dict):
-            stack.extend((x, f"{path}.{k}" if path else str(k)) for k, x in reversed(v.items()))
+            stack.extend((x, f"{path}.{shown(str(k), 60)}" if path else shown(str(k), 60))
+                         for k, x in reversed(v.items()))
         elif isinstance(v, list):
             stack.extend((x, f"{path}[{i}]") for i, x in reversed(list(enumerate(v))))
     return "(top level)", "refused"  # unreachable: a flag is set only with a marker in place

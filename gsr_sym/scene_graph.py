@@ -509,6 +509,8 @@ def _from_dict(data: dict, source: str) -> SceneGraph:
     _check_keys(robot, {"holding"}, f"{source}: robot")
     held = robot.get("holding")
     if isinstance(held, list):
+        if not all(isinstance(h, str) for h in held):
+            raise SceneGraphError("'holding' must be a node id, a list of ids, or null", where=f"{source}: robot")
         holding += held
     elif held is not None:
         if not isinstance(held, str):

@@ -199,12 +199,28 @@ def _where(seed: int, j: int, i: int, text: str, rep) -> str:
             f"error={rep.error.value if rep.error else None} action={rep.action}")
 
 
+def as_ground_actions(problem: Problem, plan: list[str], seed: int) -> list[str]:
+    """The plan with every step our verifier grounds fully written as its ground PDDL action, in
+    upper or mixed case (PDDL is case-insensitive); the other steps unchanged."""
+    v, state, out = Verifier(problem), problem.init, []
+    rng = random.Random(seed)
+    for text in plan:
+        res = v.step(state, text)
+        a = res.report.action
+        out.append(text if a is None or "?" in a else a.upper() if rng.random() < 0.5 else a.title())
+        state = res.state
+    return out
+
+
 def check_scene(seed: int, reader: CachedReader, validator, *, sizes: tuple[int, int] = (3, 16),
-                length: int = PLAN_LENGTH) -> None:
-    """Compare ours and UP on the scene of ``seed`` (its size drawn from ``sizes``) and its plans."""
+                length: int = PLAN_LENGTH, bundle=None, ground_actions: bool = False) -> None:
+    """Compare ours and UP on the scene of ``seed`` (its size drawn from ``sizes``) and its plans.
+
+    ``bundle`` is another domain (read by both sides); ``ground_actions`` rewrites each plan as
+    upper/mixed-case ground PDDL actions first."""
     rng = random.Random(seed)
     graph = random_scene(seed, n_objects=rng.randint(*sizes))
-    problem = compile_graph(graph, "gsr", goal=random_goal(graph, seed))
+    problem = compile_graph(graph, bundle or "gsr", goal=random_goal(graph, seed))
     side = UPSide(problem, reader)
     if seed < PARSE_CHECKS:
         plain = PDDLReader().parse_problem_string(reader.domain_text, problem.to_pddl())
@@ -215,6 +231,9 @@ def check_scene(seed: int, reader: CachedReader, validator, *, sizes: tuple[int,
     STATS["scenes"] += 1
     for j in range(PLANS_PER_SCENE):
         plan = random_plan(problem, seed * 1000 + j, length, p_valid=(0.3, 0.6, 0.9)[j % 3])
+        if ground_actions:
+            plan = as_ground_actions(problem, plan, seed * 1000 + j)
+            STATS["ground_action_steps"] += sum(1 for t in plan if t.startswith("("))
         report = v.verify(plan, mode="continue")
         state, seen = v.initial, set(v.initial)
         ups_ = init_up
@@ -290,6 +309,40 @@ def check_scene(seed: int, reader: CachedReader, validator, *, sizes: tuple[int,
 @pytest.mark.parametrize("seed", range(N_SCENES))
 def test_against_unified_planning(seed: int, reader: CachedReader, validator) -> None:
     check_scene(seed, reader, validator)
+
+
+@pytest.fixture(scope="module")
+def delete_add(tmp_path_factory):
+    """The gsr domain with every action also deleting each atom it adds: under PDDL's
+    ``(state − delete) ∪ add`` (UP's and VAL's) the adds win, so states must not change."""
+    from dataclasses import replace
+
+    from gsr_sym.pddl.format import domain_to_pddl
+
+    base = resolve_domain("gsr")
+    dom = base.domain
+    schemas = {n: replace(sc, delete=tuple(dict.fromkeys((*sc.delete, *sc.add)))) for n, sc in dom.schemas.items()}
+    folder = tmp_path_factory.mktemp("delete-add")
+    path = folder / "gsr-delete-add.pddl"
+    path.write_text(domain_to_pddl(replace(dom, schemas=schemas)), encoding="utf-8")
+    (folder / "gsr-delete-add.taxonomy.json").write_text(
+        base.path.with_name("gsr.taxonomy.json").read_text(encoding="utf-8"), encoding="utf-8")
+    bundle = resolve_domain(path)
+    assert all(set(sc.add) <= set(sc.delete) for sc in bundle.domain.schemas.values())
+    return bundle, CachedReader(path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(40))
+def test_delete_and_add_of_one_atom_against_unified_planning(seed: int, delete_add, validator) -> None:
+    bundle, reader = delete_add
+    check_scene(10_000 + seed, reader, validator, bundle=bundle)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(40))
+def test_upper_case_ground_actions_against_unified_planning(seed: int, reader: CachedReader, validator) -> None:
+    check_scene(20_000 + seed, reader, validator, ground_actions=True)
 
 
 def test_validator_supports_gsr(reader: CachedReader) -> None:
