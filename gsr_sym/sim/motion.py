@@ -170,8 +170,13 @@ def path_length(path: Iterable[Config]) -> float:
 
 
 def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, seed: int = 0,
-              time_cap: float = 1.5, cost_slack: float = 1.3, after_first: float = 0.15) -> Motion:
-    """A collision-free joint-space path from ``start`` to ``goal`` (``path=()`` when none is found)."""
+              max_iterations: int = 1500, cost_slack: float = 1.3, after_first: int = 300,
+              time_cap: float = 3.0) -> Motion:
+    """A collision-free joint-space path from ``start`` to ``goal`` (``path=()`` when none is found).
+
+    RRT* stops when its best cost is within ``cost_slack`` of the straight line's, ``after_first``
+    iterations after its first solution, or after ``max_iterations`` (counted, not timed, so that a
+    seeded run plans the same path on a busy machine; ``time_cap`` seconds is only a safety net)."""
     t0 = time.perf_counter()
     checks0 = checker.checks
     if checker.segment(start, goal):
@@ -193,7 +198,7 @@ def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, se
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(lambda s: checker.valid(tuple(s[i] for i in range(7))))
     si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(0.01)
+    si.setStateValidityCheckingResolution(0.02 / space.getMaximumExtent())  # a check every 0.02 rad
     s0, s1 = space.allocState(), space.allocState()
     for i in range(7):
         s0[i], s1[i] = start[i], goal[i]
@@ -207,28 +212,30 @@ def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, se
         ss.setPlanner(planner)
         ss.setup()
         begin = time.perf_counter()
-        first: list[float] = []
+        count = [0, -1]  # iterations, iteration of the first solution
 
         def stop() -> bool:
-            now = time.perf_counter()
-            if now - begin > time_cap:
+            count[0] += 1
+            if count[0] > max_iterations or time.perf_counter() - begin > time_cap:
                 return True
             if planner_name != "rrtstar":
                 return False
             cost = planner.bestCost().value()
             if math.isfinite(cost):
-                if not first:
-                    first.append(now)
-                return cost <= cost_slack * straight or now - first[0] > after_first
+                if count[1] < 0:
+                    count[1] = count[0]
+                return cost <= cost_slack * straight or count[0] - count[1] > after_first
             return False
 
         solved = ss.solve(ob.PlannerTerminationCondition(stop))
         if solved and ss.haveExactSolutionPath():
-            ss.simplifySolution(0.2)
+            ss.simplifySolution()
             sol = ss.getSolutionPath()
-            path = tuple(tuple(sol.getState(k)[i] for i in range(7)) for k in range(sol.getStateCount()))
-            name = planner_name
-            break
+            cand = tuple(tuple(sol.getState(k)[i] for i in range(7)) for k in range(sol.getStateCount()))
+            if all(checker.segment(a, b, 0.02) for a, b in zip(cand, cand[1:])):  # our own resolution
+                path = cand
+                name = planner_name
+                break
         ss.clear()
     world.set_arm(start)
     return Motion(path, name, time.perf_counter() - t0, path_length(path), checker.checks - checks0)

@@ -35,6 +35,7 @@ TORSO_BELOW = 0.25   # m: a top-down target at most this far above the base
 TOP_CONTACT = 0.008  # m: grasp frame above the top in a top contact grasp
 MAX_OPENING = 0.08
 GRASP_DEPTH = 0.015  # m: the grasp frame below an item's top
+FINGER_ROOM = 0.02   # m: the fingers open this much wider than the thing they close on
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,7 +138,7 @@ def _top_grasp(world: World, node: str) -> tuple[tuple[float, float, float], flo
     if w > MAX_OPENING - 0.02:
         return (cx, cy, hi[2] + TOP_CONTACT), 0.0, 0.0, True
     z = max(hi[2] - GRASP_DEPTH, lo[2] + h / 2)
-    return (cx, cy, z), min(MAX_OPENING, w + 0.03), max(0.0, w - 0.004), False
+    return (cx, cy, z), min(MAX_OPENING, w + FINGER_ROOM), max(0.0, w - 0.004), False
 
 
 def _yaws(world: World, node: str) -> tuple[float, ...]:
@@ -189,6 +190,8 @@ def pick(world: World, obj: str, source: str | None) -> list[Waypoint]:
                 Waypoint("cartesian", "retreat", pose=((c[0], out_y, z_enter), o), touch=touch)]
     point, opening, closed, contact = _top_grasp(world, obj)
     yaws = _yaws(world, obj)
+    if source is not None and world.kinds.get(source) in ("box", "container"):
+        touch = frozenset({obj})  # reaching into a box the hand must not touch its walls
     base = base_for_top(world, point, _furniture_of(world, obj))
     pose = (point, down(p, yaws[0]))
     return [Waypoint("base", "base", base=base),
@@ -255,6 +258,9 @@ def place(world: World, target: str, relation: str) -> list[Waypoint]:
     _, eo = world.ee()
     touch = frozenset({obj, target})
     kind = world.kinds[target]
+    # going down into a box the hand must not touch its walls (a kinematic hand would shove it)
+    down_touch = frozenset({obj}) if relation == "inside" else touch
+    held_w = min(world.sizes[obj][:2])
     if relation == "inside" and kind == "drawer":
         # into an open drawer from the front, at the first free slot of its exposed part
         cab = world.graph.parent_of(target) or target
@@ -296,9 +302,9 @@ def place(world: World, target: str, relation: str) -> list[Waypoint]:
     above = max(z + APPROACH, top + below + 0.06)
     return [Waypoint("base", "base", base=base),
             Waypoint("free", "preplace", pose=((x, y, above), level), yaws=yaws, probe=(0.0, 0.0, z - above),
-                     probe_touch=touch),
-            Waypoint("cartesian", "place", pose=((x, y, z), None), touch=touch),
-            Waypoint("gripper", "release", width=MAX_OPENING if world.sizes[obj][0] < MAX_OPENING else 0.0,
+                     probe_touch=down_touch),
+            Waypoint("cartesian", "place", pose=((x, y, z), None), touch=down_touch),
+            Waypoint("gripper", "release", width=min(MAX_OPENING, held_w + FINGER_ROOM) if held_w < MAX_OPENING else 0.0,
                      detach=True, touch=touch),
             Waypoint("cartesian", "retreat", pose=((x, y, above), None), touch=touch)]
 

@@ -38,7 +38,7 @@ BOX_HEIGHT = 0.09
 BOX_YAW = math.pi / 2   # a box's lid hinge along its +y edge, the handle tab on the -y side (towards the robot)
 BOX_SCALE = 1.5
 CLEARANCE = 0.08       # free space between packed things (fingers, open lids)
-SLOT = 0.09            # grid pitch of container slots
+SLOT = 0.085           # grid pitch of container slots (centred: the outer slots keep 3 cm from the walls)
 PANDA_HOME = (0.0, -1.6, 0.0, -2.6, 0.0, 1.0, 0.785)   # tucked: the hand 5 cm ahead of the base
 ARM_JOINTS = tuple(range(7))
 FINGERS = (9, 10)
@@ -550,8 +550,7 @@ def container_slots(world_or_sizes: Any, container: str, kinds: dict, sizes: dic
         sx, sy, _ = sizes[container]
         w, d = sx - 2 * urdf.WALL, sy - 2 * urdf.WALL
     nx, ny = max(1, int(w // SLOT)), max(1, int(d // SLOT))
-    px, py = w / nx, d / ny
-    return [(-w / 2 + px * (i + 0.5), -d / 2 + py * (j + 0.5)) for j in range(ny) for i in range(nx)]
+    return [((i - (nx - 1) / 2) * SLOT, (j - (ny - 1) / 2) * SLOT) for j in range(ny) for i in range(nx)]
 
 
 def _slot_pose(container: str, k: int, placed: dict, sizes: dict, kinds: dict,
