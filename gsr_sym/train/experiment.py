@@ -36,8 +36,10 @@ PAPER_GSR8B = {"sod-easy": 1.000, "sod-general": 0.980, "sod-complex": 0.969, "s
 STAGES = ("data", "sft", "grpo", "eval", "table")
 ZERO_SHOT_TASKS = 5
 ZERO_SHOT_STEPS = 6
-#: feedback makes up to two SmolLM2 calls a step (~15 s here): a shorter budget keeps the run under 40 min
-FEEDBACK_STEPS = 3
+#: SmolLM2 takes 5-15 s a step here (rank: one prompt pass and the candidates; feedback: up to two
+#: generations), so these rows get shorter budgets to fit the experiment's time
+RANK_STEPS = 3
+FEEDBACK_STEPS = 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,7 +57,7 @@ def runs(out: Path) -> list[Run]:
         Run("random", "random", "all"),
         Run("planner", "planner:fast-downward", "all", workers=2),
         Run("smollm2-free", "smollm2?mode=free&max_new_tokens=20", "zero-shot", ZERO_SHOT_STEPS),
-        Run("smollm2-rank", "smollm2?mode=rank&score=mean", "zero-shot", ZERO_SHOT_STEPS),
+        Run("smollm2-rank", "smollm2?mode=rank&score=mean", "zero-shot", RANK_STEPS),
         Run("smollm2-feedback", "smollm2?mode=feedback&k=1&max_new_tokens=16", "zero-shot", FEEDBACK_STEPS),
         Run("sft-free", f"hf:{sft}?mode=free&max_new_tokens=12", "half", workers=2),
         Run("sft-rank", f"hf:{sft}?mode=rank", "half", workers=2),
@@ -151,8 +153,8 @@ def stage_table(out: Path) -> str:
     names = list(results)
     lines = ["# GSR-Bench: the trained model beside the baselines and the paper's GSR-8B", "",
              "TP per cell (success rate / invalid-action rate in brackets). SmolLM2 zero-shot rows: the first "
-             f"{ZERO_SHOT_TASKS} tasks of every cell with a {ZERO_SHOT_STEPS}-step budget ({FEEDBACK_STEPS} for "
-             "feedback); sft-free, sft-rank and grpo-free: the first 10 tasks of every cell; random, planner and "
+             f"{ZERO_SHOT_TASKS} tasks of every cell with a step budget of {ZERO_SHOT_STEPS} (free), {RANK_STEPS} "
+             f"(rank) and {FEEDBACK_STEPS} (feedback); sft-free, sft-rank and grpo-free: the first 10 tasks of every cell; random, planner and "
              "grpo-rank: all 180 tasks; all but SmolLM2 with the standard budget (2 x optimal + 10).", "",
              "| suite | level | " + " | ".join(names) + " | GSR-8B (paper) |",
              "|---|---|" + "---:|" * (len(names) + 1)]
