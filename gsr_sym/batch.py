@@ -147,7 +147,24 @@ def dumps_line(obj: dict[str, Any]) -> str:
     return json.dumps(obj, separators=(",", ":")) + "\n"
 
 
-_dump = json.JSONEncoder(separators=(",", ":")).encode
+_encode = json.JSONEncoder(separators=(",", ":")).encode
+_string = json.encoder.encode_basestring_ascii  # what the encoder uses for str (C)
+
+
+def _dump(x: Any) -> str:
+    """JSON of one value, as ``json.dumps`` writes it; scalars without the encoder's per-call cost."""
+    t = type(x)
+    if t is str:
+        return _string(x)
+    if t is float:
+        return float.__repr__(x) if x == x and x not in (float("inf"), float("-inf")) else _encode(x)
+    if x is None:
+        return "null"
+    if t is bool:
+        return "true" if x else "false"
+    if t is int:
+        return int.__repr__(x)
+    return _encode(x)
 
 
 class ReportWriter:
@@ -155,10 +172,11 @@ class ReportWriter:
     :func:`outcome_dict` gives, but fast: the JSON of a step (all but its index and progress) and
     of a final scene graph is memoised, since the plans of one task repeat both."""
 
-    def __init__(self, limit: int = 1 << 16) -> None:
+    def __init__(self, limit: int = 1 << 14, graphs: int = 512) -> None:
         self._steps: dict[tuple, str] = {}
         self._graphs: dict[tuple, tuple] = {}
         self._limit = limit
+        self._graph_limit = graphs
 
     def line(self, o: Outcome, *, key: str | None = None, value: Any = None) -> str:
         head = f"{_dump(key)}:{_dump(value)}," if key is not None else ""
@@ -192,7 +210,7 @@ class ReportWriter:
         hit = self._graphs.get(k)
         if hit is None or hit[0] is not r.problem:
             hit = (r.problem, _dump(r.final_graph.to_dict()))
-            if len(self._graphs) < self._limit:
+            if len(self._graphs) < self._graph_limit:
                 self._graphs[k] = hit
         return hit[1]
 

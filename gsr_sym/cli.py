@@ -419,6 +419,7 @@ _DELEGATED = {
     "sim": ("gsr_sym.sim.cli", "execute a plan in pybullet with IK and OMPL (needs the sim extra)"),
     "train": ("gsr_sym.train.cli", "SFT or GRPO training of a language-model policy (needs the llm extra)"),
     "prompt": ("gsr_sym.policy.cli", "print the policy prompt of a GSR-Bench task"),
+    "import": ("gsr_sym.bddl.cli", "import a BDDL task (LIBERO or BEHAVIOR) as a scene graph and a plan file"),
 }
 _DELEGATED_HELP = {k: v[1] for k, v in _DELEGATED.items()}
 

@@ -141,7 +141,8 @@ class PlanReport:
 
     @property
     def final_graph(self) -> SceneGraph:
-        return self.problem.to_graph(self.final_state)
+        # reached by the domain's own actions from the problem's checked scene: consistent by construction
+        return self.problem.to_graph(self.final_state, check=False)
 
     def to_dict(self) -> dict[str, Any]:
         return {"valid": self.valid, "goal_satisfied": self.goal_satisfied, "success": self.success,
