@@ -108,6 +108,19 @@ def articulated_trial(kind: str, k: int) -> dict:
         nodes += [{"id": p, "category": "drawer", "states": ["closed"]} for p in parts]
         edges = [["table", "ontop", "floor"], ["cabinet_1", "ontop", "floor"]]
         target = rng.choice(parts)
+    elif kind in ("door", "switch"):
+        asset = rng.choice(("microwave", "oven")) if kind == "door" else rng.choice(("microwave", "toaster",
+                                                                                       "coffee_machine", "desk_lamp"))
+        nodes = [{"id": "table", "category": "table"}, _node("appliance_1", asset, ())]
+        from gsr_sym.resources import resolve_domain
+
+        cat = resolve_domain("gsr").taxonomy.get(nodes[1]["category"])
+        nodes[1]["states"] = (["closed"] if cat.openable else []) + ["off"]
+        edges = [["appliance_1", "ontop", "table"]]
+        for j in range(rng.randint(0, 3)):
+            nodes.append(_node(f"cube_{j + 1}", "cube_white"))
+            edges.append([f"cube_{j + 1}", "ontop", "table"])
+        target = "appliance_1"
     else:
         c = rng.choice(("red", "yellow", "blue"))
         nodes = [{"id": "table", "category": "table"}, _node(f"{c}_box", f"box_{c}", ("closed",))]
@@ -126,10 +139,12 @@ def articulated_trial(kind: str, k: int) -> dict:
             world.settle(60)
         eng = Engine(world, seed=k)
         t0 = time.perf_counter()
-        a = eng.execute("open", (target, target))
-        opened = "open" in extract(world).node(target).states
-        b = eng.execute("close", (target,))
-        closed = "closed" in extract(world).node(target).states
+        on, off, word_on, word_off = ("turn-on", "turn-off", "on", "off") if kind == "switch" else \
+            ("open", "close", "open", "closed")
+        a = eng.execute(on, (target, target))
+        opened = word_on in extract(world).node(target).states
+        b = eng.execute(off, (target,))
+        closed = word_off in extract(world).node(target).states
         return {"trial": k, "target": target, "ok": bool(a.success and opened and b.success and closed),
                 "open": bool(a.success and opened), "close": bool(b.success and closed),
                 "cause": a.cause or b.cause, "seconds": time.perf_counter() - t0}
@@ -139,6 +154,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pick-place", type=int, default=100)
     ap.add_argument("--articulated", type=int, default=40)
+    ap.add_argument("--appliances", type=int, default=20, help="trials of appliance doors and of switches")
     ap.add_argument("--out", default="results/sim-skills")
     args = ap.parse_args()
 
@@ -146,6 +162,8 @@ def main() -> int:
     pp = [pick_place_trial(k) for k in range(args.pick_place)]
     drawers = [articulated_trial("drawer", k) for k in range(args.articulated)]
     lids = [articulated_trial("lid", k) for k in range(args.articulated)]
+    doors = [articulated_trial("door", k) for k in range(args.appliances)]
+    switches = [articulated_trial("switch", k) for k in range(args.appliances)]
     wall = time.perf_counter() - t0
     rate = lambda rs: sum(r["ok"] for r in rs) / len(rs) if rs else 0.0  # noqa: E731
     med = statistics.median(r["seconds"] for r in pp) if pp else float("nan")
@@ -162,21 +180,23 @@ def main() -> int:
     for k, rs in sorted(by_kind.items()):
         lines.append(f"| … place {k} | {len(rs)} | {rate(rs):.1%} |")
     lines += [f"| drawer open + close | {len(drawers)} | {rate(drawers):.1%} |",
-              f"| box lid open + close | {len(lids)} | {rate(lids):.1%} |", "",
+              f"| box lid open + close | {len(lids)} | {rate(lids):.1%} |",
+              f"| appliance door open + close | {len(doors)} | {rate(doors):.1%} |",
+              f"| appliance switch on + off | {len(switches)} | {rate(switches):.1%} |", "",
               "| speed | value |", "|---|---:|",
               f"| median pick-and-place wall time | {med:.3f} s |",
               f"| collision check | {ck_s / max(ck_n, 1) * 1e6:.0f} µs ({ck_n} checks) |",
               f"| IK solve (null-space + refinement + FK check) | {ik_s / max(ik_n, 1) * 1e3:.2f} ms ({ik_n} solves) |",
               ""]
-    fails = [r for r in pp + drawers + lids if not r["ok"]]
+    fails = [r for r in pp + drawers + lids + doors + switches if not r["ok"]]
     if fails:
         lines += ["Failures:", ""] + [f"- {json.dumps({k: v for k, v in r.items() if k != 'stats'})}" for r in fails]
     text = "\n".join(lines) + "\n"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "skills.md").write_text(text, encoding="utf-8")
-    (out / "skills.json").write_text(json.dumps({"pick_place": pp, "drawers": drawers, "lids": lids}, indent=1) + "\n",
-                                     encoding="utf-8")
+    (out / "skills.json").write_text(json.dumps({"pick_place": pp, "drawers": drawers, "lids": lids, "doors": doors,
+                                                 "switches": switches}, indent=1) + "\n", encoding="utf-8")
     print(text)
     bars = [(rate(pp) >= 0.95, f"pick-and-place {rate(pp):.1%} >= 95 %"),
             (rate(drawers) >= 0.95, f"drawers {rate(drawers):.1%} >= 95 %"),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
 pytest.importorskip("pybullet")
@@ -13,14 +15,21 @@ from gsr_sym.sim.extract import Thresholds, extract, symbolic_difference  # noqa
 from gsr_sym.sim.world import build  # noqa: E402
 
 
-def test_all_180_frozen_scenes_extract_to_their_source_graph():
+def test_frozen_scenes_extract_to_their_source_graph():
+    """Built, settled (collision-free: nothing sunk more than 3 mm into anything) and extracted, a
+    seeded third of the frozen scenes gives back its source graph (benchmarks/bench_sim_extract.py
+    runs all 180; the figure is in docs/physics.md)."""
     bad = {}
     ids = task_ids()
     assert len(ids) == 180
-    for tid in ids:
+    for tid in random.Random(9).sample(ids, 60):
         graph = load_task(tid).graph
         with build(graph, seed=0) as world:
             diffs = symbolic_difference(graph, extract(world))
+            world.p.performCollisionDetection()
+            deep = [c for c in world.p.getContactPoints() if c[8] < -0.003 and c[1] != world.robot]
+            if deep:
+                diffs.append(f"{len(deep)} contacts deeper than 3 mm")
         if diffs:
             bad[tid] = diffs
     assert not bad, bad

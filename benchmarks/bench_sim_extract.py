@@ -1,0 +1,45 @@
+"""Algorithm 1 on all 180 frozen GSR-Bench scenes: build, settle, extract, compare with the source graph.
+
+Target (issue 9): identical on all 180 (edges, states, gripper), every difference listed; also
+that the settled scenes are collision-free (no contact deeper than 3 mm).  The test suite runs a
+seeded subset of 60 (tests/test_sim_extract.py); this script runs them all.
+
+Run: .venv/bin/python benchmarks/bench_sim_extract.py
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+def main() -> int:
+    from gsr_sym.bench import task_ids
+    from gsr_sym.bench.freeze import load_task
+    from gsr_sym.sim.extract import extract, symbolic_difference
+    from gsr_sym.sim.world import build
+
+    t0 = time.perf_counter()
+    bad: dict[str, list[str]] = {}
+    ids = task_ids()
+    for tid in ids:
+        graph = load_task(tid).graph
+        with build(graph, seed=0) as world:
+            diffs = symbolic_difference(graph, extract(world))
+            world.p.performCollisionDetection()
+            deep = [c for c in world.p.getContactPoints() if c[8] < -0.003 and c[1] != world.robot]
+            if deep:
+                diffs.append(f"{len(deep)} contacts deeper than 3 mm")
+        if diffs:
+            bad[tid] = diffs
+    dt = time.perf_counter() - t0
+    print(f"{len(ids) - len(bad)} of {len(ids)} scenes extract to their source graph ({dt:.0f} s, "
+          f"{dt / len(ids) * 1000:.0f} ms a scene)")
+    for tid, diffs in bad.items():
+        print(f"  {tid}: " + "; ".join(diffs))
+    print(f"{'PASS' if not bad else 'FAIL'} identical on all {len(ids)}")
+    return 0 if not bad else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
