@@ -24,7 +24,7 @@ from gsr_sym.compile import Problem
 from gsr_sym.errors import GsrError
 from gsr_sym.pddl.domain import Atom, Predicate, Schema
 from gsr_sym.pddl.format import domain_to_pddl
-from gsr_sym.pddl.formula import Any_, Const, Ground, Lit, is_conjunctive
+from gsr_sym.pddl.formula import All, Any_, Const, Ground, Lit, is_conjunctive
 
 #: Planner names of the CLI -> unified-planning engine names.
 PLANNERS = {
@@ -36,6 +36,13 @@ PLANNERS = {
 COMPLEMENT = {"opened": "closed", "closed": "opened", "turned-on": "turned-off", "turned-off": "turned-on"}
 MAX_DISJUNCTS = 4096
 _GOAL_PRED = "goal-reached"
+#: Fast Downward configurations for a goal its translator compiles (:func:`native_task`).
+#: A disjunctive goal becomes an axiom, which ``lmcut`` refuses: the optimal planner then
+#: runs A* with the blind heuristic (still optimal, slower); a conjunction of literals keeps lmcut.
+_NATIVE_SEARCH = {"fast-downward": ("--alias", "lama-first"),
+                  "fast-downward-opt": ("--search", "astar(lmcut())")}
+_NATIVE_SEARCH_AXIOMS = {"fast-downward": ("--alias", "lama-first"),
+                         "fast-downward-opt": ("--search", "astar(blind())")}
 
 
 class PlanningError(GsrError):
@@ -44,7 +51,11 @@ class PlanningError(GsrError):
 
 @dataclass(frozen=True, slots=True)
 class PlanResult:
-    """A planner's answer: ``status`` is ``solved``, ``unsolvable`` or ``error``/``timeout``."""
+    """A planner's answer: ``status`` is ``solved``, ``unsolvable`` or ``error``/``timeout``.
+
+    ``goal_route`` says how the goal reached the planner: ``strips`` (as it is, or compiled
+    to ``reach-goal-k`` actions) or ``native`` (Fast Downward's translator read it).
+    """
 
     planner: str
     status: str
@@ -52,6 +63,7 @@ class PlanResult:
     commands: tuple[str, ...]  # the same plan in the action language, e.g. "pick red_cube_1"
     seconds: float
     message: str = ""
+    goal_route: str = "strips"
 
     @property
     def solved(self) -> bool:
@@ -116,6 +128,78 @@ def strips_task(problem: Problem) -> tuple[str, str]:
     return dom, f"{head}(:goal (and ({_GOAL_PRED}))))\n"
 
 
+def native_task(problem: Problem) -> tuple[str, str]:
+    """(domain text, problem text) with the ground goal as the compiler left it, ``or``/``not`` included.
+
+    For Fast Downward, whose translator compiles such goals itself.  Static atoms,
+    quantifiers and ``imply`` are already gone (the goal is ground), so the goal is a
+    formula over fluent atoms.  A goal with an ``or`` is written as derived predicates,
+    one per ``and``/``or`` node (``(:derived (goal-k) (or ...))``), and the goal is
+    ``(goal-0)``: the translator would otherwise put the whole goal in disjunctive
+    normal form, exponential in the number of ``or`` nodes, where this is linear.
+
+    Raises:
+        PlanningError: the problem has no goal, or its goal grounds to false.
+    """
+    if problem.goal is None:
+        raise PlanningError("the problem has no goal")
+    if problem.goal == Const(False):
+        raise PlanningError("the goal is unsatisfiable (it grounds to false)")
+    dom = domain_to_pddl(problem.domain)
+    reqs = [":negative-preconditions", ":disjunctive-preconditions"]
+    text = problem.to_pddl()
+    if _has_or(problem.goal):
+        reqs.append(":derived-predicates")
+        derived: list[str] = []
+        top = _derive(problem.goal, derived)
+        # the axioms name the problem's objects, so they become the domain's constants
+        dom = domain_to_pddl(problem.domain, extra_predicates=[Predicate(f"{_GOAL_PRED}-{k}", ())
+                                                               for k in range(len(derived))],
+                             extra_constants=problem.objects)
+        head, _, _ = dom.rstrip().rpartition(")")
+        dom = head + "".join(derived) + ")\n"
+        text = problem.to_pddl(objects=False)
+        goal_at = text.rindex("(:goal ")
+        text = text[:goal_at] + f"(:goal {top}))\n"
+    for req in reqs:
+        dom = dom.replace("(:requirements", f"(:requirements {req}", 1)
+    return dom, text
+
+
+def _derive(g: Ground, out: list[str]) -> str:
+    """``g`` as a condition: a literal as it is, an and/or node as a derived atom (appended to ``out``)."""
+    if isinstance(g, Lit):
+        a = f"({' '.join(g.atom)})"
+        return a if g.positive else f"(not {a})"
+    if isinstance(g, Const):
+        return "(and)" if g.value else "(or)"
+    k = len(out)
+    out.append("")
+    body = " ".join(_derive(c, out) for c in g.children)  # type: ignore[union-attr]
+    op = "or" if isinstance(g, Any_) else "and"
+    out[k] = f"\n  (:derived ({_GOAL_PRED}-{k}) ({op} {body}))"
+    return f"({_GOAL_PRED}-{k})"
+
+
+def _has_or(g: Ground) -> bool:
+    if isinstance(g, Any_):
+        return True
+    return isinstance(g, All) and any(_has_or(c) for c in g.children)
+
+
+def _task_for(problem: Problem, planner: str) -> tuple[str, str, bool]:
+    """(domain, problem, native): the STRIPS compilation, or for Fast Downward the native goal."""
+    try:
+        return (*strips_task(problem), False)
+    except PlanningError as exc:
+        if problem.goal is None or not planner.startswith("fast-downward"):
+            if planner.startswith("pyperplan"):
+                raise PlanningError(f"{exc}; pyperplan reads only STRIPS goals: "
+                                    "plan with fast-downward, whose translator reads this goal") from None
+            raise
+        return (*native_task(problem), True)
+
+
 def to_command(problem: Problem, action: str) -> str:
     """A ground PDDL action as an action-language command (``(open d2 d1)`` -> ``open d2``)."""
     name, *args = action.strip("()").split()
@@ -144,8 +228,12 @@ def _environment():
 def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | None = 60.0) -> PlanResult:
     """Plan for ``problem`` with a classical planner (through unified-planning).
 
+    A goal that cannot be made STRIPS goes to Fast Downward's driver with the goal as it
+    is (:func:`native_task`); ``goal_route`` of the result is then ``native``.
+
     Raises:
-        PlanningError: unknown planner name, or a goal that cannot be made STRIPS.
+        PlanningError: unknown planner name, a goal that grounds to false, or (pyperplan)
+            a goal that cannot be made STRIPS.
     """
     engine = PLANNERS.get(planner)
     if engine is None:
@@ -153,7 +241,10 @@ def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | 
 
         raise PlanningError(f"unknown planner '{planner}'{did_you_mean(planner, PLANNERS)}; "
                             f"known: {', '.join(PLANNERS)}")
-    dom, prob = strips_task(problem)
+    dom, prob, native = _task_for(problem, engine)
+    if native:
+        table = _NATIVE_SEARCH_AXIOMS if _has_or(problem.goal) else _NATIVE_SEARCH  # type: ignore[arg-type]
+        return _drive(problem, dom, prob, table[engine], timeout, planner, native=True)
     _environment()
     from unified_planning.engines import PlanGenerationResultStatus as S
     from unified_planning.io import PDDLReader
@@ -192,12 +283,22 @@ def solve_with_driver(problem: Problem, *, alias: str = "lama-first", timeout: f
     ``lama-first`` alias, the driver and binaries that ``up-fast-downward`` installs), for
     the data engine, where unified-planning's parsing and writing would double the cost of
     every plan.  The plan is read back into ground actions and commands as :func:`solve` does.
+    A goal that cannot be made STRIPS is given to the translator as it is (:func:`native_task`).
     """
+    dom, prob, native = _task_for(problem, "fast-downward")
+    args: tuple[str, ...] = ("--alias", alias)
+    if native and alias.startswith("seq-opt") and _has_or(problem.goal):  # type: ignore[arg-type]
+        args = _NATIVE_SEARCH_AXIOMS["fast-downward-opt"]
+    return _drive(problem, dom, prob, args, timeout, "fast-downward", native=native)
+
+
+def _drive(problem: Problem, dom: str, prob: str, args: tuple[str, ...], timeout: float | None, planner: str,
+           *, native: bool) -> PlanResult:
     import importlib.resources
     import subprocess
     import sys
 
-    dom, prob = strips_task(problem)
+    route = "native" if native else "strips"
     t0 = time.perf_counter()
     driver = importlib.resources.files("up_fast_downward").joinpath("downward/fast-downward.py")
     with tempfile.TemporaryDirectory(prefix="gsr-sym-fd-") as scratch:
@@ -206,20 +307,31 @@ def solve_with_driver(problem: Problem, *, alias: str = "lama-first", timeout: f
             fh.write(dom)
         with open(p, "w", encoding="utf-8") as fh:
             fh.write(prob)
-        cmd = [sys.executable, str(driver), "--plan-file", plan, "--alias", alias, d, p]
+        cmd = [sys.executable, str(driver), "--plan-file", plan]
+        if args[0] == "--search":
+            cmd += [d, p, *args]
+        else:
+            cmd += [*args, d, p]
         try:
             proc = subprocess.run(cmd, cwd=scratch, capture_output=True, text=True, timeout=timeout)
         except subprocess.TimeoutExpired:
-            return PlanResult("fast-downward", "timeout", (), (), time.perf_counter() - t0)
+            return PlanResult(planner, "timeout", (), (), time.perf_counter() - t0, goal_route=route)
         seconds = time.perf_counter() - t0
         if proc.returncode != 0 or not os.path.exists(plan):
             # the driver's exit codes: 10-12 unsolvable, 23 search time out
             status = "unsolvable" if proc.returncode in (10, 11, 12) else "error"
-            return PlanResult("fast-downward", status, (), (), seconds, f"driver exit code {proc.returncode}")
+            why = f"driver exit code {proc.returncode}"
+            if status == "error":
+                tail = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip()][-1:]
+                why += f": {tail[0][:200]}" if tail else ""
+            return PlanResult(planner, status, (), (), seconds, why,
+                              goal_route=route)
         with open(plan, encoding="utf-8") as fh:
             acts = [line.strip() for line in fh if line.startswith("(")]
     acts = [a for a in acts if not a[1:].startswith("reach-goal-")]
-    return PlanResult("fast-downward", "solved", tuple(acts), tuple(to_command(problem, a) for a in acts), seconds)
+    return PlanResult(planner, "solved", tuple(acts), tuple(to_command(problem, a) for a in acts), seconds,
+                      goal_route=route)
 
 
-__all__ = ["PLANNERS", "PlanResult", "PlanningError", "solve", "solve_with_driver", "strips_task", "to_command"]
+__all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "solve", "solve_with_driver", "strips_task",
+           "to_command"]
