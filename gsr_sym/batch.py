@@ -24,6 +24,7 @@ from typing import IO, Any
 from gsr_sym._io import loads_json, max_bytes
 from gsr_sym.errors import GsrError, InputError, PlanFormatError, shown
 from gsr_sym.plan_file import MAX_STEPS, PlanFile, load_plan, plan_from_dict
+from gsr_sym.scene_graph import _node_to_dict as _node_dict
 from gsr_sym.verify import PlanReport, Verifier
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT = 0, 1, 2
@@ -177,6 +178,7 @@ class ReportWriter:
         self._graphs: dict[tuple, tuple] = {}
         self._limit = limit
         self._graph_limit = graphs
+        self._nodes: dict[int, tuple] = {}
 
     def line(self, o: Outcome, *, key: str | None = None, value: Any = None) -> str:
         head = f"{_dump(key)}:{_dump(value)}," if key is not None else ""
@@ -209,10 +211,28 @@ class ReportWriter:
         k = (id(r.problem), r.final_state)
         hit = self._graphs.get(k)
         if hit is None or hit[0] is not r.problem:
-            hit = (r.problem, _dump(r.final_graph.to_dict()))
+            hit = (r.problem, self._graph_json(r.final_graph))
             if len(self._graphs) < self._graph_limit:
                 self._graphs[k] = hit
         return hit[1]
+
+    def _graph_json(self, g) -> str:
+        """``json.dumps(g.to_dict())``, compact, from memoised node texts (most nodes of a final
+        graph are the problem's own node objects, unchanged)."""
+        memo = self._nodes
+        parts = []
+        for n in g.nodes:
+            hit = memo.get(id(n))
+            if hit is None or hit[0] is not n:
+                hit = (n, _encode(_node_dict(n)))
+                if len(memo) < self._limit:
+                    memo[id(n)] = hit
+            parts.append(hit[1])
+        edges = ",".join(f'{{"source":{_string(e.source)},"relation":{_string(e.relation)},'
+                         f'"target":{_string(e.target)}}}' for e in g.edges)
+        meta = f',"meta":{_encode(dict(g.meta))}' if g.meta else ""
+        return (f'{{"nodes":[{",".join(parts)}],"edges":[{edges}],"robot":{{"holding":{_dump(g.holding)}}}'
+                f"{meta}}}")
 
 
 def _b(x: bool) -> str:

@@ -150,7 +150,7 @@ def _scene_key(scene: str | dict, base: Path | None) -> Any:
         except (OSError, ValueError):
             return ("path", scene, None)  # compiling will report why
         return ("path", str(path), st.st_mtime_ns, st.st_size)
-    return ("inline", json.dumps(scene, sort_keys=True))
+    return ("inline", repr(scene))  # exact for JSON values, and cheaper than dumping them again
 
 
 def _compile(domain: str, scene: str | dict, pddl: str | None, instruction: str | None, name: str, *,
