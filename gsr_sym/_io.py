@@ -191,19 +191,20 @@ def _find_bad(value: Any) -> tuple[str, str]:
 
 
 def loads_json(text: str | bytes, *, where: str, error: type[GsrError] = GsrError) -> Any:
-    """Parse strict JSON; errors name ``where`` and the line and column, or the path of the field."""
+    """Parse strict JSON; errors name ``where`` (when not empty) and the line and column, or the
+    path of the field."""
     bad = [False]
     try:
         value = json.loads(text, **_strict_hooks(bad))
     except json.JSONDecodeError as exc:
-        raise error(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=where) from None
+        raise error(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=where or None) from None
     except RecursionError:
-        raise error("invalid JSON: nested too deeply", where=where) from None
+        raise error("invalid JSON: nested too deeply", where=where or None) from None
     except (ValueError, UnicodeDecodeError) as exc:  # bytes that are not UTF-8/16/32
-        raise error(f"invalid JSON: {shown(str(exc))}", where=where) from None
+        raise error(f"invalid JSON: {shown(str(exc))}", where=where or None) from None
     if bad[0]:
         path, why = _find_bad(value)
-        raise error(why, where=f"{where}: {path}")
+        raise error(why, where=f"{where}: {path}" if where else path)
     return value
 
 

@@ -333,9 +333,10 @@ def _fast(text: str) -> Command | None:
 
 def _multi(reply: str, attempts: list[Parsed]) -> Parsed:
     first = next((p.command for p in attempts if p.command is not None), None)
-    shown = "; ".join(str(p.command) if p.command is not None else _clean(p.text) for p in attempts)
+    listed = "; ".join(shown(str(p.command) if p.command is not None else _clean(p.text), 60) for p in attempts[:5])
+    more = f"; … {len(attempts) - 5} more" if len(attempts) > 5 else ""
     return Parsed(ParseStatus.MULTI_ACTION, reply, first,
-                  f"{len(attempts)} actions in one reply ({shown}); give exactly one", count=len(attempts))
+                  f"{len(attempts)} actions in one reply ({listed}{more}); give exactly one", count=len(attempts))
 
 
 def render(cmd: Command) -> str:

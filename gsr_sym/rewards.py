@@ -75,7 +75,7 @@ def _scene(domain: str, scene_text: str) -> Problem:
     """The compiled scene, without a goal."""
     from gsr_sym._io import loads_json
 
-    data = loads_json(scene_text, where="scene graph", error=SceneGraphError)
+    data = loads_json(scene_text, where="", error=SceneGraphError)
     return compile_graph(from_dict(data, source="scene graph"), _bundle(domain))
 
 
@@ -123,7 +123,7 @@ def _tasks(n: int, scene: Any, goal: Any, domain: Any, *, need_goal: bool) -> li
         elif isinstance(s, Mapping):
             try:
                 text = json.dumps(s, sort_keys=True)
-            except (TypeError, ValueError) as exc:
+            except (TypeError, ValueError, RecursionError) as exc:
                 raise SceneGraphError(f"the scene graph is not JSON data: {exc}", where=f"column 'scene', row {i}") \
                     from None
         else:
