@@ -86,7 +86,8 @@ def state_of(problem: Problem, graph: SceneGraph) -> frozenset:
     return compile_graph(graph, problem.bundle, name=problem.name).init
 
 
-def _grounded(verifier: Verifier, problem: Problem, action_text: str) -> tuple[str, tuple[str, ...]]:
+def grounded_action(problem: Problem, action_text: str) -> tuple[str, tuple[str, ...]]:
+    """The verifier's ground PDDL action, e.g. ``(pick-out x box)``, as (schema, node ids)."""
     parts = action_text.strip("()").split()
     return parts[0], tuple(problem.names.get(a, a) for a in parts[1:])
 
@@ -118,7 +119,7 @@ def run_plan(problem: Problem, plan: Sequence[str | dict], *, seed: int = 0, wor
                 if rep.command == "END":
                     break
                 continue
-            schema, args = _grounded(verifier, problem, rep.action)
+            schema, args = grounded_action(problem, rep.action)
             log = engine.execute(schema, args, rep.command or text)
             after = extract(w, thresholds)
             obs = diff(observed, after)

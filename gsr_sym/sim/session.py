@@ -14,7 +14,7 @@ from gsr_sym.compile import Problem
 from gsr_sym.delta import diff
 from gsr_sym.sim.engine import Engine
 from gsr_sym.sim.extract import extract
-from gsr_sym.sim.run import _grounded, delta_difference, state_of
+from gsr_sym.sim.run import delta_difference, grounded_action, state_of
 from gsr_sym.sim.world import build
 from gsr_sym.verify import StepResult, Verifier
 
@@ -30,7 +30,7 @@ class Session:
     def execute(self, verifier: Verifier, res: StepResult) -> tuple[StepResult, dict[str, Any]]:
         """Execute a valid step's action; the result carries the observed state."""
         rep = res.report
-        schema, args = _grounded(verifier, self.problem, rep.action or "")
+        schema, args = grounded_action(self.problem, rep.action or "")
         log = self.engine.execute(schema, args, rep.command or rep.text)
         after = extract(self.world)
         observed = diff(self.graph, after)

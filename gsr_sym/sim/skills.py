@@ -309,12 +309,6 @@ def place(world: World, target: str, relation: str) -> list[Waypoint]:
             Waypoint("cartesian", "retreat", pose=((x, y, above), None), touch=touch)]
 
 
-def urdf_wall() -> float:
-    from gsr_sym.sim.urdf import WALL
-
-    return WALL
-
-
 def _below_in(world: World, orn) -> float:
     """How far the held object's bottom hangs below the grasp frame when the hand has ``orn``."""
     g = world.grasp
@@ -339,7 +333,7 @@ def _slot(world: World, container: str, *, exposed: bool = False) -> tuple[float
     """The first container slot whose cell no content occupies (world x, y)."""
     lo, hi = world.shell(container)
     cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
-    slots = container_slots(None, container, world.kinds, world.sizes)
+    slots = container_slots(container, world.kinds, world.sizes)
     contents = []
     for n in world.bodies:
         if n == container or world.kinds[n] != "item" or (world.grasp and world.grasp.node == n):

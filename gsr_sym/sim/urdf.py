@@ -115,8 +115,7 @@ def drawer_handle(size: tuple[float, float, float], drawers: int, k: int) -> tup
     return (0.0, -size[1] / 2 - 0.02, -hd / 2 + hw / 2)
 
 
-def cabinet_urdf(size: tuple[float, float, float], drawers: int, rgba: tuple,
-                 names: tuple[str, ...]) -> tuple[str, tuple[JointSpec, ...]]:
+def cabinet_urdf(size: tuple[float, float, float], drawers: int, rgba: tuple) -> tuple[str, tuple[JointSpec, ...]]:
     """A carcass (back, sides, top, bottom, dividers) and ``drawers`` trays on prismatic joints along -y,
     each with a handle block on its front."""
     sx, sy, sz = size

@@ -307,7 +307,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     from gsr_sym.resources import resolve_domain
 
     tax = resolve_domain("gsr").taxonomy
-    client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+    client = _connect(BulletClient, pybullet.GUI if gui else pybullet.DIRECT)
     p = client
     p.setAdditionalSearchPath(pybullet_data.getDataPath())
     p.setGravity(0, 0, -9.81)
@@ -414,8 +414,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
                 text, specs = urdf.box_urdf((sx, sy, sz), rgba, lid=cats[nid].openable)
                 fixed_base = False
             elif kind == "cabinet":
-                names = node.parts
-                text, specs = urdf.cabinet_urdf((sx, sy, sz), len(names), rgba, names)
+                text, specs = urdf.cabinet_urdf((sx, sy, sz), len(node.parts), rgba)
                 fixed_base = True
             elif kind == "appliance":
                 text, specs = urdf.appliance_urdf((sx, sy, sz), rgba, door=cats[nid].openable,
@@ -431,15 +430,11 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
             jmap = {p.getJointInfo(body, j)[1].decode(): j for j in range(p.getNumJoints(body))}
             for i, spec in enumerate(specs):
                 j = jmap[spec.name]
-                if spec.role == "drawer":
-                    part = node.parts[i]
-                    owner = part
-                    world.bodies[part] = body
-                    world.links[part] = j
-                elif spec.role == "knob":
-                    owner = nid
-                else:
-                    owner = nid
+                owner = nid
+                if spec.role == "drawer":  # a drawer is its own node: the cabinet's part i, one link of its body
+                    owner = node.parts[i]
+                    world.bodies[owner] = body
+                    world.links[owner] = j
                 art = Articulation(body, j, j, spec.role, spec.open_value)
                 if spec.role == "knob":
                     world.knobs[owner] = art
@@ -474,6 +469,26 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     world.settle(settle_steps)
     world.home = {n: world.pose(n)[0] for n in world.bodies}
     return world
+
+
+def _connect(factory: Any, mode: int) -> Any:
+    """A new client; pybullet prints ``argv[0]=`` on stdout when it connects, which is kept off it."""
+    import os
+    import sys
+
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # a captured stream without a descriptor
+        return factory(connection_mode=mode)
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            return factory(connection_mode=mode)
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
 
 
 def hold_joint(p: Any, art: Articulation, force: float = 3.0) -> None:
@@ -541,7 +556,7 @@ def _surface_size(things: list[str], sizes: dict, kinds: dict, sx: float, sy: fl
     return w, sy
 
 
-def container_slots(world_or_sizes: Any, container: str, kinds: dict, sizes: dict) -> list[tuple[float, float]]:
+def container_slots(container: str, kinds: dict, sizes: dict) -> list[tuple[float, float]]:
     """Slot centres of a container relative to its centre (x, y), row by row."""
     if kinds[container] == "drawer":
         w = 0.5 - 2 * urdf.PANEL - 0.01 - 2 * urdf.WALL
@@ -555,7 +570,7 @@ def container_slots(world_or_sizes: Any, container: str, kinds: dict, sizes: dic
 
 def _slot_pose(container: str, k: int, placed: dict, sizes: dict, kinds: dict,
                graph: SceneGraph) -> tuple[float, float, float, float]:
-    slots = container_slots(None, container, kinds, sizes)
+    slots = container_slots(container, kinds, sizes)
     if k >= len(slots):
         raise SimError(f"more than {len(slots)} things inside {container}", where=f"node '{container}'")
     sx_, sy_ = slots[k]
