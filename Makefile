@@ -28,6 +28,8 @@ test: $(VENV)/.test
 
 bench: $(VENV)/.test
 	$(PY) benchmarks/bench_verify.py
+	$(PY) benchmarks/bench_batch.py
+	$(PY) benchmarks/bench_growth.py
 	$(PY) benchmarks/bench_gsr_bench.py
 
 clean:
