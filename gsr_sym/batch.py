@@ -38,6 +38,7 @@ class Outcome:
     plan: PlanFile | None
     report: PlanReport | None
     error: GsrError | None
+    line: int | None = None  # the input line (JSON Lines streams)
 
     @property
     def exit_code(self) -> int:
@@ -57,10 +58,13 @@ def summary_exit(codes: Iterable[int]) -> int:
     """2 if any input was bad, else 1 if any plan failed, else 0."""
     worst = EXIT_OK
     for c in codes:
-        if c == EXIT_INPUT:
-            return EXIT_INPUT
-        worst = max(worst, c)
+        worst = worse(worst, c)
     return worst
+
+
+def worse(a: int, b: int) -> int:
+    """The exit status summarising two: bad input (2) over failure (1) over success (0)."""
+    return EXIT_INPUT if EXIT_INPUT in (a, b) else max(a, b)
 
 
 class BatchVerifier:
@@ -82,38 +86,38 @@ class BatchVerifier:
             hit = self._verifiers[key] = (pf.problem, Verifier(pf.problem))
         return hit[1]
 
-    def _run(self, source: str, read) -> Outcome:
+    def _run(self, source: str, read, line: int | None = None) -> Outcome:
         try:
             pf = read()
             report = self._verifier(pf).verify(pf.plan, mode=self.mode or pf.mode)
         except GsrError as exc:
-            return Outcome(source, None, None, exc)
-        return Outcome(source, pf, report, None)
+            return Outcome(source, None, None, exc, line)
+        return Outcome(source, pf, report, None, line)
 
     def file(self, path: str | Path) -> Outcome:
         """Verify one plan file."""
         return self._run(shown(str(path)), lambda: load_plan(path, max_steps=self.max_steps, max_bytes=self.max_bytes))
 
-    def obj(self, data: Any, *, source: str, base: Path | None = None) -> Outcome:
+    def obj(self, data: Any, *, source: str, base: Path | None = None, line: int | None = None) -> Outcome:
         """Verify one plan object (already parsed JSON)."""
         return self._run(source, lambda: plan_from_dict(data, base=base, source=source, max_steps=self.max_steps,
-                                                        max_bytes=self.max_bytes, cache=self._problems))
+                                                        max_bytes=self.max_bytes, cache=self._problems), line)
 
     def jsonl(self, stream: IO[bytes], *, name: str = "<stdin>", base: Path | None = None) -> Iterator[Outcome]:
         """Verify every line of a JSON Lines stream, yielding as each line is done (blank lines skipped)."""
         for number, line in _lines(stream, self.max_bytes if self.max_bytes is not None else max_bytes()):
             source = f"{name}:{number}"
             if isinstance(line, GsrError):
-                yield Outcome(source, None, None, line)
+                yield Outcome(source, None, None, line, number)
                 continue
             if not line.strip():
                 continue
             try:
                 data = loads_json(line, where=source, error=PlanFormatError)
             except GsrError as exc:
-                yield Outcome(source, None, None, exc)
+                yield Outcome(source, None, None, exc, number)
                 continue
-            yield self.obj(data, source=source, base=base)
+            yield self.obj(data, source=source, base=base, line=number)
 
 
 def _lines(stream: IO[bytes], cap: int) -> Iterator[tuple[int, bytes | GsrError]]:

@@ -125,15 +125,15 @@ def _parser() -> argparse.ArgumentParser:
 def _verify(args: argparse.Namespace) -> int:
     """Exit 0 when every plan is valid and meets its goal, 1 when some plan does not, 2 when
     some input is bad.  With ``--json`` a bad input is also a JSON error object on stdout."""
-    from gsr_sym.batch import BatchVerifier, ReportWriter, outcome_dict, summary_exit
+    from gsr_sym.batch import BatchVerifier, ReportWriter, outcome_dict, worse
 
     if bool(args.plan) == bool(args.jsonl):
         raise GsrError("give plan files, or --jsonl FILE (or --jsonl - for standard input)")
     batch = BatchVerifier(mode=args.mode, max_steps=args.max_steps, max_bytes=args.max_bytes)
     out = sys.stdout
     writer = ReportWriter()
+    status = EXIT_OK
     if args.jsonl:
-        codes = []
         if args.jsonl == "-":
             stream, name, base = sys.stdin.buffer, "<stdin>", None
         else:
@@ -143,21 +143,19 @@ def _verify(args: argparse.Namespace) -> int:
             stream = open_regular(args.jsonl, error=InputError)
             name, base = shown(args.jsonl), None
         for o in batch.jsonl(stream, name=name, base=base):
-            line = int(o.source.rsplit(":", 1)[1])
-            out.write(writer.line(o, key="line", value=line))
-            out.flush()
+            out.write(writer.line(o, key="line", value=o.line))
+            out.flush()  # a harness reads each report as soon as its line is done
             if o.error is not None:
                 print(f"error: {_safe(str(o.error))}", file=sys.stderr)
-            codes.append(o.exit_code)
-        return summary_exit(codes)
+            status = worse(status, o.exit_code)
+        return status
     from gsr_sym.report import format_report, use_color
 
     several = len(args.plan) > 1
     color = use_color()
-    codes = []
     for i, path in enumerate(args.plan):
         o = batch.file(path)
-        codes.append(o.exit_code)
+        status = worse(status, o.exit_code)
         if args.json:
             out.write(writer.line(o, key="file", value=o.source) if several
                       else json.dumps(outcome_dict(o), indent=2) + "\n")
@@ -171,7 +169,7 @@ def _verify(args: argparse.Namespace) -> int:
                 if several:
                     text = f"{o.source}: {text}"
             out.write(("\n" if several and i and not args.quiet else "") + text + "\n")
-    return summary_exit(codes)
+    return status
 
 
 

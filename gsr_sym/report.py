@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
+from gsr_sym.errors import shown
 from gsr_sym.verify import PlanReport, StepReport
 
 _COLORS = {"ok": "32", "bad": "31", "warn": "33", "dim": "2", "bold": "1"}
@@ -29,7 +30,7 @@ def _verdict(s: StepReport) -> tuple[str, str]:
 
 
 def _clip(text: str, width: int) -> str:
-    text = " ".join(text.split())
+    text = " ".join(shown(text[: width * 4], width * 4).split())  # escaped: a plan's text is not trusted
     return text if len(text) <= width else text[: width - 1] + "…"
 
 
@@ -37,19 +38,19 @@ def format_report(report: PlanReport, *, name: str | None = None, color: bool = 
     """A step table: command, verdict, ΔSG or the reasons it failed, and task progress."""
     p = report.problem
     lines = []
-    title = name or p.name
-    lines.append(_paint(title, "bold", color) + (f" — {p.instruction}" if p.instruction else ""))
+    title = shown(name or p.name, 200)
+    lines.append(_paint(title, "bold", color) + (f" — {shown(p.instruction, 400)}" if p.instruction else ""))
     if p.goal_formula is not None:
-        lines.append(f"goal: {p.goal_formula.text}")
+        lines.append(f"goal: {shown(p.goal_formula.text, 2000)}")
     lines.append(f"{'#':>3}  {'step':<36} {'verdict':<15} {'progress':>8}  ΔSG / why")
     for s in report.steps:
         verdict, style = _verdict(s)
-        shown = s.command or _clip(s.text, 36)
+        step = s.command or _clip(s.text, 36)
         detail = str(s.delta) if s.valid and s.error is None and s.command != "END" else s.message
         if s.command == "END" and s.valid:
             detail = "the goal holds"
-        lines.append(f"{s.index:>3}  {_clip(shown, 36):<36} {_paint(f'{verdict:<15}', style, color)} "
-                     f"{s.progress:>8.2f}  {detail}")
+        lines.append(f"{s.index:>3}  {_clip(step, 36):<36} {_paint(f'{verdict:<15}', style, color)} "
+                     f"{s.progress:>8.2f}  {shown(detail, 600)}")
         for u in s.unmet:
             lines.append(f"{'':>5}{_paint('unmet', 'dim', color)} {u.atom}: {u.sentence} [{u.kind.value}]")
         if s.suggestion and f"'{s.suggestion}'" not in s.message:

@@ -319,6 +319,14 @@ def test_echoed_input_is_cut_and_escaped(capsys, tmp_path):
     assert "\x1b" not in line and line.isprintable()
 
 
+def test_the_text_report_escapes_what_the_plan_file_says(capsys, tmp_path):
+    doc = {**PLAN, "name": "n\x1b[2J", "goal": {"instruction": "put\x07 it\x1b]0;owned\x07", "pddl": PLAN["goal"]},
+           "plan": ["pick red_cube_1\x1b[31m", "\x1b[2J" * 1000]}
+    rc, out, err = run(capsys, "verify", write_plan(tmp_path, doc))
+    assert rc == 1 and "\x1b" not in out and "\x07" not in out and "n\\x1b[2J" in out
+    assert max(len(line) for line in out.splitlines()) < 1000
+
+
 @pytest.mark.parametrize("node, needles", [
     ({"id": "ship", "category": "spaceship"}, ["unknown category 'spaceship'", "node 'ship'"]),
     ({"id": "c", "category": "cube", "attributes": {"color": "re d"}}, ["colour 're d'", "node 'c'"]),
