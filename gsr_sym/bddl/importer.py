@@ -1,0 +1,454 @@
+"""A BDDL task onto the gsr domain: a scene graph, a goal in PDDL and the instruction, with a report.
+
+Scene-graph words ↔ BDDL: ``On a b`` / ``ontop a b`` → edge ``a ontop b`` (or ``a inside b`` when b is a
+lidless container that is no support: LIBERO's "cream cheese on the bowl"); ``In`` / ``inside`` →
+``inside`` (``ontop`` when the target is a support only); ``Open``/``Close``/``open`` → states
+``open``/``closed`` (goal ``(opened x)``/``(closed x)``); ``Turnon``/``Turnoff``/``toggled_on`` →
+``on``/``off`` (goal ``(turned-on x)``). A region is resolved through the mapping table's site roles
+(:mod:`gsr_sym.bddl.mapping`). What the domain cannot say is dropped and listed, never guessed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from itertools import combinations, permutations
+from typing import Any
+
+from gsr_sym.bddl.mapping import _SYNSET, BddlMap, Entry, load_map
+from gsr_sym.bddl.reader import BddlTask, Declared, Region
+from gsr_sym.bddl.sexpr import BddlError, Expr, Sym
+from gsr_sym.resources import DomainBundle, resolve_domain
+from gsr_sym.scene_graph import ID_PATTERN, MAX_ID
+
+#: Ground formulas a quantified goal may expand to (forn and forpairs grow combinatorially).
+MAX_EXPANSION = 100_000
+_ORDER = {"top_region": 0, "middle_region": 1, "bottom_region": 2}
+_ON = {"on", "ontop", "onfloor", "ontop_of"}
+_IN = {"in", "inside"}
+_STATE = {"open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
+          "turnon": ("on", "turned-on"), "toggled_on": ("on", "turned-on"), "turnoff": ("off", "turned-off")}
+_UNSUPPORTED = {"nextto": "the gsr domain has no next-to relation", "under": "the gsr domain has no under relation",
+                "touching": "the gsr domain has no touching relation",
+                "inroom": "rooms are not part of the gsr scene graph"}
+
+
+@dataclass(frozen=True, slots=True)
+class Mapped:
+    """A BDDL object or fixture and the taxonomy category it became (``how``: table, same name, last words, a word)."""
+
+    name: str
+    bddl_category: str
+    category: str
+    how: str
+    id: str  # the scene-graph id ("apple.n.01_1" -> "apple_n_01_1")
+
+
+@dataclass(frozen=True, slots=True)
+class Dropped:
+    """Something of the BDDL file the scene graph or goal does not keep, with the reason and where it was."""
+
+    what: str
+    why: str
+    where: str
+
+
+@dataclass(frozen=True, eq=False)
+class Imported:
+    """The import of one task.  ``weakened`` is true when part of the goal was dropped or made coarser."""
+
+    task: BddlTask
+    scene: dict[str, Any]
+    goal: str
+    instruction: str
+    mapped: tuple[Mapped, ...]
+    dropped: tuple[Dropped, ...]
+    weakened: bool
+    domain: str = "gsr"
+
+    def plan_dict(self, scene: str | dict, plan: list[str] | None = None) -> dict[str, Any]:
+        """A plan file (``plan.json``) for this task; ``scene`` is a path relative to it or the scene itself."""
+        return {"name": self.task.name.lower(), "description": f"imported from {self.task.source} "
+                f"({self.task.dialect} BDDL){'; goal weakened, see the import report' if self.weakened else ''}",
+                "domain": self.domain, "scene": scene,
+                "goal": {"instruction": self.instruction or None, "pddl": self.goal} if self.instruction else self.goal,
+                "plan": list(plan or [])}
+
+    def report_dict(self) -> dict[str, Any]:
+        return {"source": self.task.source, "dialect": self.task.dialect, "instruction": self.instruction,
+                "goal": self.goal, "weakened": self.weakened,
+                "mapped": [{"name": m.name, "id": m.id, "bddl": m.bddl_category, "category": m.category, "how": m.how}
+                           for m in self.mapped],
+                "dropped": [{"what": d.what, "why": d.why, "where": d.where} for d in self.dropped]}
+
+
+@dataclass
+class _Ref:
+    node: str         # node id
+    role: str         # object | self | area | drawer | surface
+    region: Region | None = None
+
+
+@dataclass
+class _Build:
+    task: BddlTask
+    table: BddlMap
+    nodes: dict[str, dict] = field(default_factory=dict)
+    cats: dict[str, str] = field(default_factory=dict)        # node id -> category
+    refs: dict[str, _Ref] = field(default_factory=dict)       # BDDL name -> reference
+    fixtures: set[str] = field(default_factory=set)
+    edges: dict[str, tuple[str, str]] = field(default_factory=dict)  # source -> (relation, target)
+    mapped: list[Mapped] = field(default_factory=list)
+    dropped: list[Dropped] = field(default_factory=list)
+    weakened: bool = False
+    by_category: dict[str, list[str]] = field(default_factory=dict)  # BDDL category -> names with a node
+    budget: int = MAX_EXPANSION
+    entries: dict[str, Entry] = field(default_factory=dict)  # node id -> its table entry
+    declared: set[str] = field(default_factory=set)  # every name the file declares
+    _seen: set[Dropped] = field(default_factory=set)
+    merged: dict[str, list[str]] = field(default_factory=dict)  # node id -> its regions a wildcard made "self"
+
+    def drop(self, what: str, why: str, node: Expr | Sym | None = None) -> None:
+        d = Dropped(what, why, self.task.where(node) if node is not None else self.task.source)
+        if d not in self._seen:  # a quantified goal meets the same literal once per binding
+            self._seen.add(d)
+            self.dropped.append(d)
+
+
+def import_task(task: BddlTask, domain: DomainBundle | str = "gsr") -> Imported:
+    """Map a parsed BDDL task onto ``domain`` (its taxonomy and the mapping table beside it).
+
+    Raises:
+        BddlError: a name the file never declares, an id the scene graph cannot take, or a goal whose
+            quantifiers would expand past ``MAX_EXPANSION``, naming file, line and column.
+    """
+    bundle = resolve_domain(domain) if isinstance(domain, str) else domain
+    b = _Build(task, load_map(bundle))
+    b.declared = {d.name for d in task.objects}
+    for d in task.objects:
+        _declare(b, d)
+    for r in task.regions:
+        _site(b, r)
+    for lit in task.init:
+        _init(b, lit)
+    goal = "(and)"
+    if task.goal is not None:
+        g = _goal(b, task.goal, {}, 0)
+        goal = _text(g) if g is not None else "(and)"
+    scene = {"nodes": list(b.nodes.values()),
+             "edges": [[s, rel, t] for s, (rel, t) in b.edges.items()], "robot": {"holding": None}}
+    for n in scene["nodes"]:
+        if not n.get("parts"):
+            n.pop("parts", None)
+        if not n.get("states"):
+            n.pop("states", None)
+    return Imported(task, scene, goal, task.language, tuple(b.mapped), tuple(b.dropped), b.weakened,
+                    bundle.path.stem)
+
+
+# -- objects, fixtures and sites ----------------------------------------------------------------
+
+
+def _node_id(b: _Build, name: str, node: Any) -> str:
+    nid = name.replace(".", "_")
+    if len(nid) > MAX_ID or not ID_PATTERN.fullmatch(nid):
+        raise BddlError(f"'{name}' cannot be a scene-graph id (letters, digits, '_', '-', starting with a letter)",
+                        where=f"{b.task.source}:{node.line}:{node.col}")
+    if nid in b.nodes:
+        raise BddlError(f"'{name}' is the scene-graph id '{nid}' of another name", where=f"{b.task.source}:"
+                        f"{node.line}:{node.col}")
+    return nid
+
+
+def _declare(b: _Build, d: Declared) -> None:
+    if _SYNSET.sub("", d.category).lower() == "agent":
+        b.dropped.append(Dropped(d.name, "the robot is not a node of the scene graph",
+                                 f"{b.task.source}:{d.line}:{d.col}"))
+        return
+    found = b.table.resolve(d.category)
+    if found is None:
+        b.dropped.append(Dropped(d.name, f"no category of the taxonomy fits '{d.category}'; add it to "
+                                 f"{b.table.name}", f"{b.task.source}:{d.line}:{d.col}"))
+        return
+    entry, how = found
+    nid = _node_id(b, d.name, d)
+    node: dict[str, Any] = {"id": nid, "category": entry.category, "attributes": {"bddl": d.category},
+                            "states": [], "parts": []}
+    color = entry.color or next((w for w in d.category.lower().replace(".", "_").split("_")
+                                 if w in b.table.bundle.taxonomy.colors and w != entry.category), None)
+    if color:
+        node["attributes"]["color"] = color
+    b.nodes[nid] = node
+    b.cats[nid] = entry.category
+    b.refs[d.name] = _Ref(nid, "object")
+    b.by_category.setdefault(d.category.lower(), []).append(d.name)
+    if d.fixture:
+        b.fixtures.add(nid)
+    b.mapped.append(Mapped(d.name, d.category, entry.category, how, nid))
+    b.entries[nid] = entry
+
+
+def _site(b: _Build, r: Region) -> None:
+    where = f"{b.task.source}:{r.line}:{r.col}"
+    target = b.refs.get(r.target)
+    if target is None:
+        b.dropped.append(Dropped(r.full_name, f"its target '{r.target}' is not a node", where))
+        return
+    entry = b.entries[target.node]
+    role = entry.site(r.name)
+    if role is None:
+        role = "area" if b.table.category(entry.category).kind == "furniture" else "self"
+    if r.full_name in b.refs:
+        raise BddlError(f"region '{r.full_name}' is also the name of an object", where=where)
+    if role == "drawer":
+        nid = _node_id(b, r.full_name, r)
+        b.nodes[nid] = {"id": nid, "category": "drawer", "attributes": {"bddl": f"{r.name} of {r.target}"},
+                        "states": [], "parts": []}
+        b.cats[nid] = "drawer"
+        parts = b.nodes[target.node]["parts"]
+        parts.append(nid)
+        parts.sort(key=lambda p: _ORDER.get(p[len(target.node) + 1:], 9))
+        b.refs[r.full_name] = _Ref(nid, "drawer", r)
+    elif role.startswith("surface:"):
+        nid = _node_id(b, r.full_name, r)
+        cat = role.split(":", 1)[1]
+        b.nodes[nid] = {"id": nid, "category": cat, "attributes": {"bddl": f"{r.name} of {r.target}"},
+                        "states": [], "parts": []}
+        b.cats[nid] = cat
+        b.refs[r.full_name] = _Ref(nid, "surface", r)
+    else:
+        b.refs[r.full_name] = _Ref(target.node, role, r)
+        if role == "self" and entry.site(r.name) is not None and (r.name, role) not in entry.sites:
+            b.merged.setdefault(target.node, []).append(r.name)
+
+
+def _ref(b: _Build, s: Expr | Sym) -> _Ref | None:
+    if not isinstance(s, Sym):
+        raise BddlError(f"expected a name, got '{b.task.echo(s)}'", where=b.task.where(s))
+    ref = b.refs.get(s.text)
+    if ref is None:
+        known = {d.name for d in b.task.objects} | {r.full_name for r in b.task.regions}
+        if s.text in known:
+            return None  # declared but dropped (reported at its declaration)
+        from gsr_sym._suggest import did_you_mean
+
+        raise BddlError(f"'{s.text}' is neither an object, a fixture nor a region of this file"
+                        f"{did_you_mean(s.text, known)}", where=b.task.where(s))
+    return ref
+
+
+def _relation(b: _Build, pred: str, a: _Ref, t: _Ref) -> tuple[str, str, bool]:
+    """(relation, target node, weakened) for ``pred a t``."""
+    cat = b.table.category(b.cats[t.node])
+    if t.role == "area":
+        return "ontop", t.node, True
+    if t.role == "drawer":
+        return "inside", t.node, False
+    if t.role == "surface":
+        return "ontop", t.node, False
+    if pred in _ON:
+        return ("inside" if cat.container and not cat.support else "ontop"), t.node, False
+    return ("ontop" if cat.support and not cat.container else "inside"), t.node, False
+
+
+# -- init ---------------------------------------------------------------------------------------
+
+
+def _init(b: _Build, lit: Expr) -> None:
+    head = lit.head or ""
+    args = lit.items[1:]
+    if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _STATE:
+        inner = args[0]
+        neg = {"open": "close", "close": "open", "closed": "open", "turnon": "turnoff", "toggled_on": "turnoff",
+               "turnoff": "turnon"}[inner.head]  # type: ignore[index]
+        lit, head, args = inner, neg, inner.items[1:]
+    if head in _ON | _IN and len(args) == 2:
+        a, t = _ref(b, args[0]), _ref(b, args[1])
+        if a is None or t is None:
+            b.drop(b.task.echo(lit), "it names something that was dropped", lit)
+            return
+        if a.role != "object":
+            b.drop(b.task.echo(lit), "only objects are placed", lit)
+            return
+        if a.node in b.fixtures:
+            if t.region is not None and t.region.ranges:
+                _pose(b, a.node, t.region)
+            return  # fixtures never move: their placement is kept as a pose, not an edge
+        rel, tgt, _ = _relation(b, head, a, t)
+        if t.region is not None and t.region.ranges:
+            _pose(b, a.node, t.region)
+        if a.node in b.edges:
+            b.drop(b.task.echo(lit), f"{a.node} is already {' '.join(b.edges[a.node])}", lit)
+            return
+        b.edges[a.node] = (rel, tgt)
+        return
+    if head in _STATE and len(args) == 1:
+        x = _ref(b, args[0])
+        if x is None:
+            b.drop(b.task.echo(lit), "it names something that was dropped", lit)
+            return
+        state = _STATE[head][0]
+        cat = b.table.category(b.cats[x.node])
+        ok = cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")
+        if not ok:
+            b.drop(b.task.echo(lit), f"{x.node} is a {cat.name}, which has no '{state}' state in the gsr domain", lit)
+            return
+        states = b.nodes[x.node]["states"]
+        pair = {"open": "closed", "closed": "open", "on": "off", "off": "on"}[state]
+        if pair in states:
+            states.remove(pair)
+        if state not in states:
+            states.append(state)
+        return
+    why = _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the gsr domain has")
+    b.drop(b.task.echo(lit), why, lit)
+
+
+def _pose(b: _Build, nid: str, r: Region) -> None:
+    x0, y0, x1, y1 = r.ranges[0]
+    b.nodes[nid]["pose"] = {"position": [round((x0 + x1) / 2, 6), round((y0 + y1) / 2, 6), 0.0]}
+
+
+# -- goal ---------------------------------------------------------------------------------------
+# A goal node is ("and"|"or", [children]), ("not", child) or an atom string; None is "dropped": it
+# imposes nothing, so an and drops it, an or containing it holds always, and a not of it is dropped too.
+
+
+def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
+    b.budget -= 1
+    if b.budget < 0:
+        raise BddlError(f"the goal would expand to more than {MAX_EXPANSION} formulas", where=b.task.where(e))
+    if not isinstance(e, Expr) or e.head is None:
+        raise BddlError(f"expected a formula, got '{b.task.echo(e)}'", where=b.task.where(e))
+    head, args = e.head, e.items[1:]
+    if head in ("and", "or"):
+        return _combine(head, [_goal(b, a, env, depth + 1) for a in args])
+    if head == "not":
+        if len(args) != 1:
+            raise BddlError("(not …) takes one formula", where=b.task.where(e))
+        inner = _goal(b, args[0], env, depth + 1)
+        return None if inner is None else ("not", inner)
+    if head == "imply":
+        if len(args) != 2:
+            raise BddlError("(imply A B) takes two formulas", where=b.task.where(e))
+        a, c = _goal(b, args[0], env, depth + 1), _goal(b, args[1], env, depth + 1)
+        return None if a is None or c is None else ("or", [("not", a), c])
+    if head in ("forall", "exists", "forn", "forpairs"):
+        return _quantified(b, e, env, depth)
+    names = []
+    for a in args:
+        if isinstance(a, Sym) and a.text.startswith("?"):
+            if a.text not in env and a.text[1:] in b.declared:
+                names.append(Sym(a.text[1:], a.line, a.col))  # BEHAVIOR writes instances as ?apple.n.01_1
+                continue
+            if a.text not in env:
+                raise BddlError(f"variable {a.text} is not bound by a quantifier", where=b.task.where(a))
+            names.append(Sym(env[a.text], a.line, a.col))
+        else:
+            names.append(a)
+    if head in _ON | _IN and len(names) == 2:
+        a, t = _ref(b, names[0]), _ref(b, names[1])
+        if a is None or t is None:
+            b.weakened = True
+            b.drop(b.task.echo(e), "it names something that was dropped; the goal no longer asks for it", e)
+            return None
+        rel, tgt, weak = _relation(b, head, a, t)
+        if t.role == "self" and t.region is not None and len(b.merged.get(t.node, ())) > 1:
+            b.weakened = True
+            b.drop(b.task.echo(e), f"'{t.region.name}' is one of {len(b.merged[t.node])} compartments of {t.node}; "
+                   f"the gsr domain has none, so the goal asks only for ({rel} {a.node} {tgt})", e)
+        elif weak:
+            b.weakened = True
+            b.drop(b.task.echo(e), f"region '{t.region.full_name if t.region else tgt}': the gsr domain has no "
+                   f"regions, so the goal asks only for ({rel} {a.node} {tgt})", e)
+        return f"({rel} {a.node} {tgt})"
+    if head in _STATE and len(names) == 1:
+        x = _ref(b, names[0])
+        if x is None:
+            b.weakened = True
+            b.drop(b.task.echo(e), "it names something that was dropped", e)
+            return None
+        return f"({_STATE[head][1]} {x.node})"
+    b.weakened = True
+    b.drop(b.task.echo(e), _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the gsr domain has")
+           + "; the goal no longer asks for it", e)
+    return None
+
+
+def _combine(op: str, children: list[Any]) -> Any:
+    if op == "and":
+        kept = [c for c in children if c is not None]
+        return None if not kept else kept[0] if len(kept) == 1 else ("and", kept)
+    if any(c is None for c in children) or not children:
+        return None
+    return children[0] if len(children) == 1 else ("or", children)
+
+
+def _vars(b: _Build, spec: Expr | Sym) -> list[tuple[str, list[str]]]:
+    """``(?x ?y - cat)`` -> [(?x, names of cat), (?y, names of cat)]."""
+    if not isinstance(spec, Expr) or len(spec.items) < 3 or not isinstance(spec.items[-1], Sym) \
+            or not isinstance(spec.items[-2], Sym) or spec.items[-2].text != "-":
+        raise BddlError(f"expected (?x - CATEGORY), got '{b.task.echo(spec)}'", where=b.task.where(spec))
+    cat = spec.items[-1].text.lower()
+    out = []
+    for v in spec.items[:-2]:
+        if not isinstance(v, Sym) or not v.text.startswith("?"):
+            raise BddlError(f"expected a variable such as ?x, got '{b.task.echo(v)}'", where=b.task.where(v))
+        out.append((v.text, list(b.by_category.get(cat, []))))
+    return out
+
+
+def _quantified(b: _Build, e: Expr, env: dict[str, str], depth: int) -> Any:
+    head, args = e.head, e.items[1:]
+    count = None
+    if head == "forn":
+        if len(args) != 3 or not isinstance(args[0], Expr) or len(args[0].items) != 1 \
+                or not isinstance(args[0].items[0], Sym) or not args[0].items[0].text.isdigit():
+            raise BddlError("expected (forn (N) (?x - CATEGORY) FORMULA)", where=b.task.where(e))
+        count = int(args[0].items[0].text[:6])
+        args = args[1:]
+    if head == "forpairs":
+        if len(args) != 3:
+            raise BddlError("expected (forpairs (?x - A) (?y - B) FORMULA)", where=b.task.where(e))
+        (vx, xs), = _vars(b, args[0])
+        (vy, ys), = _vars(b, args[1])
+        n = math.perm(len(ys), len(xs)) if len(xs) <= len(ys) else 0
+        if n * max(len(xs), 1) > b.budget:
+            raise BddlError(f"forpairs over {len(xs)} and {len(ys)} objects would expand to {n} pairings "
+                            f"(the limit is {MAX_EXPANSION} formulas)", where=b.task.where(e))
+        alts = [_combine("and", [_goal(b, args[2], {**env, vx: x, vy: y}, depth + 1) for x, y in zip(xs, perm)])
+                for perm in permutations(ys, len(xs))]
+        return _combine("or", alts) if alts else ("or", [])
+    if len(args) != 2:
+        raise BddlError(f"expected ({head} (?x - CATEGORY) FORMULA)", where=b.task.where(e))
+    bound = _vars(b, args[0])
+    if head == "forn":
+        if len(bound) != 1:
+            raise BddlError("forn binds one variable", where=b.task.where(args[0]))
+        (v, xs), = bound
+        n = math.comb(len(xs), count) if count is not None and count <= len(xs) else 0
+        if n * max(count or 1, 1) > b.budget:
+            raise BddlError(f"forn ({count}) over {len(xs)} objects would expand to {n} choices "
+                            f"(the limit is {MAX_EXPANSION} formulas)", where=b.task.where(e))
+        if count == 0:
+            return None
+        alts = [_combine("and", [_goal(b, args[1], {**env, v: x}, depth + 1) for x in chosen])
+                for chosen in combinations(xs, count)]  # type: ignore[arg-type]
+        return _combine("or", alts) if alts else ("or", [])
+    envs = [dict(env)]
+    for v, xs in bound:
+        envs = [{**en, v: x} for en in envs for x in xs]
+        if len(envs) > b.budget:
+            raise BddlError(f"the goal would expand to more than {MAX_EXPANSION} formulas", where=b.task.where(e))
+    kids = [_goal(b, args[1], en, depth + 1) for en in envs]
+    if head == "forall":
+        return _combine("and", kids)
+    return _combine("or", kids) if kids else ("or", [])
+
+
+def _text(g: Any) -> str:
+    if isinstance(g, str):
+        return g
+    if g[0] == "not":
+        return f"(not {_text(g[1])})"
+    return f"({g[0]} {' '.join(_text(c) for c in g[1])})" if g[1] else f"({g[0]})"

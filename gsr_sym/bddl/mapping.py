@@ -1,0 +1,121 @@
+"""The mapping table: BDDL categories and fixture sites onto a domain's taxonomy (``<domain>.bddl.json``)."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from gsr_sym.bddl.sexpr import BddlError
+from gsr_sym.resources import DomainBundle
+from gsr_sym.taxonomy import Category
+
+ROLES = ("drawer", "self", "area")
+_SYNSET = re.compile(r"\.n\.\d+$")
+
+
+@dataclass(frozen=True, slots=True)
+class Entry:
+    """What one BDDL category becomes: a taxonomy category, a colour, and a role per site pattern."""
+
+    category: str
+    color: str | None = None
+    sites: tuple[tuple[str, str], ...] = ()  # (pattern, role); a role is a ROLES word or "surface:CATEGORY"
+
+    def site(self, region: str) -> str | None:
+        """The role of ``region`` on a target of this category: exact name, then ``*SUFFIX``, then ``*``."""
+        for pat, role in self.sites:
+            if pat == region:
+                return role
+        for pat, role in self.sites:
+            if pat.startswith("*") and len(pat) > 1 and region.endswith(pat[1:]):
+                return role
+        for pat, role in self.sites:
+            if pat == "*":
+                return role
+        return None
+
+
+@dataclass(frozen=True, eq=False)
+class BddlMap:
+    """The table for one domain, checked against its taxonomy."""
+
+    entries: dict[str, Entry]
+    bundle: DomainBundle
+    source: str
+
+    def resolve(self, bddl_category: str) -> tuple[Entry, str] | None:
+        """(entry, how it was found) for a BDDL category, or None when nothing fits.
+
+        ``how`` is ``table``, ``same name``, ``last words`` or ``a word``.
+        """
+        c = _SYNSET.sub("", bddl_category).lower()
+        tax = self.bundle.taxonomy.categories
+        if c in self.entries:
+            return self.entries[c], "table"
+        if c in tax:
+            return Entry(c), "same name"
+        words = [w for w in re.split(r"[_\-.]", c) if w]
+        for i in range(1, len(words)):
+            tail = "_".join(words[i:])
+            if tail in self.entries:
+                return self.entries[tail], "last words"
+            if tail in tax:
+                return Entry(tail), "last words"
+        for w in reversed(words):
+            if w in self.entries:
+                return self.entries[w], "a word"
+            if w in tax:
+                return Entry(w), "a word"
+        return None
+
+    @property
+    def name(self) -> str:
+        """The table's file name, for messages (``gsr.bddl.json``)."""
+        return Path(self.source).name
+
+    def category(self, name: str) -> Category:
+        return self.bundle.taxonomy.categories[name]
+
+
+def load_map(bundle: DomainBundle) -> BddlMap:
+    """The table beside the domain file (``domains/gsr.bddl.json`` for ``gsr``).
+
+    Raises:
+        BddlError: no table, or an entry naming a category the taxonomy lacks or an unknown role.
+    """
+    from gsr_sym._io import read_json
+
+    path = Path(bundle.path).with_name(Path(bundle.path).stem + ".bddl.json")
+    if not path.is_file():
+        raise BddlError(f"no BDDL mapping table beside the domain (expected {path.name})", where=str(bundle.path))
+    data = read_json(path, error=BddlError)
+    if not isinstance(data, dict) or not isinstance(data.get("categories"), dict):
+        raise BddlError("expected an object with a 'categories' object", where=str(path))
+    tax = bundle.taxonomy.categories
+    entries: dict[str, Entry] = {}
+    for key, raw in data["categories"].items():
+        where = f"{path}: categories.{key}"
+        if isinstance(raw, str):
+            raw = {"category": raw}
+        if not isinstance(raw, dict) or not isinstance(raw.get("category"), str) \
+                or not set(raw) <= {"category", "color", "sites"}:
+            raise BddlError("expected a category name or {category, color, sites}", where=where)
+        if raw["category"] not in tax:
+            from gsr_sym._suggest import did_you_mean
+
+            raise BddlError(f"the taxonomy has no category '{raw['category']}'{did_you_mean(raw['category'], tax)}",
+                            where=where)
+        color = raw.get("color")
+        if color is not None and color not in bundle.taxonomy.colors:
+            raise BddlError(f"'{color}' is not a colour of the palette", where=where)
+        sites = []
+        for pat, role in (raw.get("sites") or {}).items():
+            if isinstance(role, dict) and set(role) == {"surface"} and role["surface"] in tax:
+                role = f"surface:{role['surface']}"
+            elif role not in ROLES:
+                raise BddlError(f"site '{pat}': a role is one of {list(ROLES)} or {{\"surface\": CATEGORY}}",
+                                where=where)
+            sites.append((pat, role))
+        entries[key] = Entry(raw["category"], color, tuple(sites))
+    return BddlMap(entries, bundle, str(path))
