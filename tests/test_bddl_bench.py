@@ -1,0 +1,27 @@
+"""The LIBERO suite of the bench: imported BDDL tasks in the GSR-Bench environment, run by a bench policy."""
+
+import json
+import shutil
+
+from gsr_sym.bench.libero import load_tasks, make, run_libero
+
+
+def test_tasks_from_a_folder_run_in_the_bench_environment(tmp_path):
+    folder = tmp_path / "libero_goal"
+    folder.mkdir()
+    for name in ("libero_kitchen", "libero_regions"):
+        shutil.copy(f"problems/bddl/{name}.bddl", folder)
+    tasks = load_tasks(tmp_path)
+    assert [(t.id, t.cell, t.name, t.weakened) for t in tasks] == [
+        ("libero-goal-00", "libero-goal", "libero_kitchen", False),
+        ("libero-goal-01", "libero-goal", "libero_regions", True)]
+    env = make(tasks[0])
+    obs, info = env.reset(seed=0)
+    assert obs["instruction"].startswith("put the cream cheese in the top drawer") and info["cell"] == "libero-goal"
+    obs, reward, terminated, truncated, info = env.step("place inside wooden_cabinet_1_top_region")
+    assert not info["valid"] and info["report"]["error"] == "missing_step"
+    summary = run_libero("planner", tmp_path, out=tmp_path / "out", tasks=tasks)
+    assert summary["cells"]["libero-goal@0"]["success_rate"] == 1.0
+    assert "| GOAL | 0 | 1.000 | 1.000 |" in (tmp_path / "out" / "table.md").read_text()
+    assert len((tmp_path / "out" / "episodes.jsonl").read_text().splitlines()) == 2
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["settings"]["weakened"] == 1
