@@ -35,7 +35,8 @@ TORSO_BELOW = 0.25   # m: a top-down target at most this far above the base
 TOP_CONTACT = 0.008  # m: grasp frame above the top in a top contact grasp
 MAX_OPENING = 0.08
 GRASP_DEPTH = 0.015  # m: the grasp frame below an item's top
-FINGER_ROOM = 0.02   # m: the fingers open this much wider than the thing they close on
+FINGER_ROOM = 0.016  # m: the fingers open this much wider than the thing they close on
+FINGERTIP = 0.032    # m: the finger pads reach this far below the grasp frame (they must not touch the floor under)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,7 +138,7 @@ def _top_grasp(world: World, node: str) -> tuple[tuple[float, float, float], flo
     h = hi[2] - lo[2]
     if w > MAX_OPENING - 0.02:
         return (cx, cy, hi[2] + TOP_CONTACT), 0.0, 0.0, True
-    z = max(hi[2] - GRASP_DEPTH, lo[2] + h / 2)
+    z = max(hi[2] - GRASP_DEPTH, lo[2] + FINGERTIP)
     return (cx, cy, z), min(MAX_OPENING, w + FINGER_ROOM), max(0.0, w - 0.004), False
 
 
@@ -190,15 +191,15 @@ def pick(world: World, obj: str, source: str | None) -> list[Waypoint]:
                 Waypoint("cartesian", "retreat", pose=((c[0], out_y, z_enter), o), touch=touch)]
     point, opening, closed, contact = _top_grasp(world, obj)
     yaws = _yaws(world, obj)
-    if source is not None and world.kinds.get(source) in ("box", "container"):
-        touch = frozenset({obj})  # reaching into a box the hand must not touch its walls
+    # reaching into a box the hand must not touch its walls; lifting out, the object leaves its bottom
+    down_touch = frozenset({obj}) if source is not None and world.kinds.get(source) in ("box", "container") else touch
     base = base_for_top(world, point, _furniture_of(world, obj))
     pose = (point, down(p, yaws[0]))
     return [Waypoint("base", "base", base=base),
             Waypoint("gripper", "open", width=opening if not contact else 0.0),
             Waypoint("free", "pregrasp", pose=_raise(pose, APPROACH), yaws=yaws, probe=(0.0, 0.0, -APPROACH),
-                     probe_touch=touch),
-            Waypoint("cartesian", "grasp", pose=(point, None), touch=touch),
+                     probe_touch=down_touch),
+            Waypoint("cartesian", "grasp", pose=(point, None), touch=down_touch),
             Waypoint("gripper", "close", width=closed, attach=obj, touch=touch),
             Waypoint("cartesian", "lift", pose=(_raise(pose, LIFT)[0], None), touch=touch)]
 
