@@ -28,7 +28,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="verify and execute a plan file (or a GSR-Bench task's stored plan)")
     r.add_argument("plan", help="plan.json (the file gsr-sym verify reads) or a task id such as sod-easy-00")
-    r.add_argument("--out", default=None, help="run folder (default: sim-runs/<name>)")
+    r.add_argument("--out", default=None, help="run folder (default: results/sim/<name>)")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--no-frames", action="store_true", help="skip the PNG frames and the GIF")
     r.add_argument("--gui", action="store_true", help="open pybullet's viewer (needs a display)")
@@ -69,7 +69,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.gui and not os.environ.get("DISPLAY"):
         raise SimError("--gui needs a display (DISPLAY is not set); leave it out to run headless")
     name, problem, plan = _load(args.plan)
-    out = Path(args.out or Path("sim-runs") / name)
+    out = Path(args.out or Path("results") / "sim" / name)
     frames_dir = out / "frames"
     frames_dir.mkdir(parents=True, exist_ok=True)
     images = []

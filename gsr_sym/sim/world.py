@@ -8,7 +8,7 @@ Layout (the physics re-places the graph, keeping its structure; docs/physics.md)
   (seeded shuffle of their order); stacks go straight up; contents sit in grid slots of their
   container's free volume; drawers and lids start at the graph's open/closed state;
 - graspable items are scale models that fit the Panda's 8 cm opening (at most 5 cm across, 8 cm
-  tall); boxes are 1.5x their nominal footprint so nine items fit; furniture keeps its size.
+  tall); boxes are 1.6x their nominal footprint so nine items fit; furniture keeps its size.
 
 The Panda stands on an invisible mobile base that :meth:`World.set_base` moves between actions.
 """
