@@ -107,7 +107,7 @@ def test_regions_the_domain_cannot_say_are_reported_and_the_goal_weakened():
         "(ontop red_coffee_mug_1 study_table)")
     assert "one of 2 compartments of desk_caddy_1" in why["(In black_book_1 desk_caddy_1_back_contain_region)"]
     by = {m.name: (m.category, m.how) for m in im.mapped}
-    assert by["blue_ceramic_plate_1"] == ("plate", "last words") and by["desk_caddy_1"] == ("basket", "table")
+    assert by["blue_ceramic_plate_1"] == ("plate", "last words") and by["desk_caddy_1"] == ("basket", "mapping table")
     assert {n["id"]: n for n in im.scene["nodes"]}["blue_ceramic_plate_1"]["attributes"]["color"] == "blue"
 
 

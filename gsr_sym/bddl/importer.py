@@ -35,7 +35,7 @@ _UNSUPPORTED = {"nextto": "the gsr domain has no next-to relation", "under": "th
 
 @dataclass(frozen=True, slots=True)
 class Mapped:
-    """A BDDL object or fixture and the taxonomy category it became (``how``: table, same name, last words, a word)."""
+    """A BDDL object or fixture and the taxonomy category it became (``how``: mapping table, same name, last words, a word)."""
 
     name: str
     bddl_category: str

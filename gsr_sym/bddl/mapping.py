@@ -47,12 +47,12 @@ class BddlMap:
     def resolve(self, bddl_category: str) -> tuple[Entry, str] | None:
         """(entry, how it was found) for a BDDL category, or None when nothing fits.
 
-        ``how`` is ``table``, ``same name``, ``last words`` or ``a word``.
+        ``how`` is ``mapping table``, ``same name``, ``last words`` or ``a word``.
         """
         c = _SYNSET.sub("", bddl_category).lower()
         tax = self.bundle.taxonomy.categories
         if c in self.entries:
-            return self.entries[c], "table"
+            return self.entries[c], "mapping table"
         if c in tax:
             return Entry(c), "same name"
         words = [w for w in re.split(r"[_\-.]", c) if w]
