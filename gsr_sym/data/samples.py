@@ -71,7 +71,10 @@ class Compiled:
 @functools.lru_cache(maxsize=512)
 def compiled(scene_json: str, goal: str | None) -> Compiled:
     """The scene of a sample (its JSON text) compiled with its goal; cached."""
-    graph = from_dict(json.loads(scene_json), source="sample scene")
+    from gsr_sym._io import loads_json
+    from gsr_sym.errors import SceneGraphError
+
+    graph = from_dict(loads_json(scene_json, where="sample scene", error=SceneGraphError), source="sample scene")
     problem = compile_graph(graph, goal=goal)
     return Compiled(graph, problem, Verifier(problem))
 
@@ -190,7 +193,9 @@ def make_row(kind: str, scene: str, goal: str | None, instruction: str | None, a
 def recheck(row: dict[str, Any]) -> str | None:
     """None when ``row`` re-verifies (same messages recomputed from its own columns), else why not."""
     try:
-        params = json.loads(row["params"])
+        from gsr_sym._io import loads_json
+
+        params = loads_json(row["params"], where="params")
         user, assistant = compute(row["kind"], row["scene"], row.get("goal"), row.get("instruction"),
                                   row["actions"], params)
     except (GsrError, KeyError, ValueError, TypeError) as exc:
