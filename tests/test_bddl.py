@@ -147,3 +147,45 @@ def test_forgetting_to_open_the_drawer_is_a_missing_step(tmp_path):
     assert step.error.value == "missing_step" and "wooden_cabinet_1_top_region" in step.message
     bad = Verifier(problem).verify(["pick cream_cheese_1", "place on kitchen_table_plate_region"])
     assert bad.steps[1].error.value == "hallucination"
+
+
+def test_a_quantifier_over_dropped_objects_imposes_nothing():
+    objs = "cube_1 - cube\n plate_1 - plate\n gizmo_1 gizmo_2 - gizmo"
+    im = import_task(parse_bddl(_mini("(And (On cube_1 plate_1) (Exists (?g - gizmo) (On ?g plate_1)) "
+                                      "(forpairs (?g - gizmo) (?p - plate) (On ?g ?p)))", objs), source="f.bddl"))
+    assert im.goal == "(ontop cube_1 plate_1)" and im.weakened      # not false: the gizmos were dropped
+    assert [d.what for d in im.dropped][:2] == ["gizmo_1", "gizmo_2"]
+
+
+def test_an_inconsistent_initial_state_is_refused_with_the_file():
+    text = _mini(extra=" (:regions)\n").replace("(On plate_1 main_table)", "(On plate_1 cube_1) (On cube_1 plate_1)")
+    text = text.replace("(On cube_1 main_table) ", "")
+    with pytest.raises(BddlError, match="^f.bddl: the initial state is not a consistent scene graph: .*cycle"):
+        import_task(parse_bddl(text, source="f.bddl"))
+
+
+def test_mutated_files_raise_only_gsr_errors():
+    import random
+
+    from gsr_sym.errors import GsrError
+
+    texts = [open(p, encoding="utf-8").read() for p in (KITCHEN, REGIONS, BEHAVIOR)]
+    rng = random.Random(7)
+    junk = ["(", ")", "?x", "-", "(forall (?x - plate) ", "(not ", "(On a b)", "\x00", "é", "(forn (3) (?y - plate) "]
+    for _ in range(300):
+        t = rng.choice(texts)
+        for _ in range(rng.randint(1, 4)):
+            k = rng.randrange(len(t))
+            t = t[:k] + t[k + rng.randint(1, 30):] if rng.random() < 0.5 else t[:k] + rng.choice(junk) + t[k:]
+        try:
+            import_task(parse_bddl(t, source="f"))
+        except GsrError:
+            pass
+
+
+def test_the_cli_reports_an_unsatisfiable_goal_as_no_plan(tmp_path, capsys):
+    path = tmp_path / "t.bddl"
+    path.write_text(_mini("(And (On cube_1 plate_1) (Not (On cube_1 plate_1)))"))
+    assert import_main([str(path), "--plan", "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["plan"]["status"] == "unsolvable"

@@ -40,12 +40,17 @@ def _one(path: str, args: argparse.Namespace, bundle) -> tuple[int, dict]:
     code = EXIT_OK
     if args.plan:
         from gsr_sym.compile import compile_graph
-        from gsr_sym.planning import solve
+        from gsr_sym.planning import PlanningError, PlanResult, solve
         from gsr_sym.scene_graph import from_dict
 
-        problem = compile_graph(from_dict(im.scene, source=f"{path}: scene"), bundle, goal=im.goal,
+        problem = compile_graph(im.graph or from_dict(im.scene, source=f"{path}: scene"), bundle, goal=im.goal,
                                 instruction=im.instruction or None)
-        res = solve(problem, args.planner, timeout=args.timeout)
+        try:
+            res = solve(problem, args.planner, timeout=args.timeout)
+        except PlanningError as exc:
+            if str(exc).startswith("unknown planner"):
+                raise
+            res = PlanResult(args.planner, "unsolvable", (), (), 0.0, str(exc))
         report["plan"] = {"status": res.status, "length": res.length if res.solved else None,
                           "goal_route": res.goal_route, "message": res.message}
         if res.solved:

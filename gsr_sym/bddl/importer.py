@@ -19,7 +19,7 @@ from gsr_sym.bddl.mapping import _SYNSET, BddlMap, Entry, load_map
 from gsr_sym.bddl.reader import BddlTask, Declared, Region
 from gsr_sym.bddl.sexpr import BddlError, Expr, Sym
 from gsr_sym.resources import DomainBundle, resolve_domain
-from gsr_sym.scene_graph import ID_PATTERN, MAX_ID
+from gsr_sym.scene_graph import ID_PATTERN, MAX_ID, SceneGraph
 
 #: Ground formulas a quantified goal may expand to (forn and forpairs grow combinatorially).
 MAX_EXPANSION = 100_000
@@ -65,6 +65,7 @@ class Imported:
     dropped: tuple[Dropped, ...]
     weakened: bool
     domain: str = "gsr"
+    graph: SceneGraph | None = None  # the scene as a checked graph
 
     def plan_dict(self, scene: str | dict, plan: list[str] | None = None) -> dict[str, Any]:
         """A plan file (``plan.json``) for this task; ``scene`` is a path relative to it or the scene itself."""
@@ -142,8 +143,15 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "gsr") -> Imported:
             n.pop("parts", None)
         if not n.get("states"):
             n.pop("states", None)
+    from gsr_sym.errors import SceneGraphError
+    from gsr_sym.scene_graph import from_dict
+
+    try:
+        graph = from_dict(scene, source="scene")
+    except SceneGraphError as exc:  # e.g. (On a b) and (On b a) in :init: a cycle
+        raise BddlError(f"the initial state is not a consistent scene graph: {exc}", where=task.source) from None
     return Imported(task, scene, goal, task.language, tuple(b.mapped), tuple(b.dropped), b.weakened,
-                    bundle.path.stem)
+                    bundle.path.stem, graph)
 
 
 # -- objects, fixtures and sites ----------------------------------------------------------------
@@ -165,6 +173,9 @@ def _declare(b: _Build, d: Declared) -> None:
         b.dropped.append(Dropped(d.name, "the robot is not a node of the scene graph",
                                  f"{b.task.source}:{d.line}:{d.col}"))
         return
+    # quantifiers range over every declared object of the category, dropped ones too: a literal on a
+    # dropped object is itself dropped, so (exists …) over it imposes nothing instead of being false
+    b.by_category.setdefault(d.category.lower(), []).append(d.name)
     found = b.table.resolve(d.category)
     if found is None:
         b.dropped.append(Dropped(d.name, f"no category of the taxonomy fits '{d.category}'; add it to "
@@ -181,7 +192,6 @@ def _declare(b: _Build, d: Declared) -> None:
     b.nodes[nid] = node
     b.cats[nid] = entry.category
     b.refs[d.name] = _Ref(nid, "object")
-    b.by_category.setdefault(d.category.lower(), []).append(d.name)
     if d.fixture:
         b.fixtures.add(nid)
     b.mapped.append(Mapped(d.name, d.category, entry.category, how, nid))
@@ -257,6 +267,11 @@ def _relation(b: _Build, pred: str, a: _Ref, t: _Ref) -> tuple[str, str, bool]:
 def _init(b: _Build, lit: Expr) -> None:
     head = lit.head or ""
     args = lit.items[1:]
+    if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head not in _STATE:
+        inner = args[0].head or ""
+        b.drop(b.task.echo(lit), _UNSUPPORTED.get(inner, f"'{inner}' is not a relation or state the gsr domain has"),
+               lit)
+        return
     if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _STATE:
         inner = args[0]
         neg = {"open": "close", "close": "open", "closed": "open", "turnon": "turnoff", "toggled_on": "turnoff",
@@ -412,6 +427,8 @@ def _quantified(b: _Build, e: Expr, env: dict[str, str], depth: int) -> Any:
             raise BddlError("expected (forpairs (?x - A) (?y - B) FORMULA)", where=b.task.where(e))
         (vx, xs), = _vars(b, args[0])
         (vy, ys), = _vars(b, args[1])
+        if _ranges_over_dropped(b, e, xs + ys):
+            return None
         n = math.perm(len(ys), len(xs)) if len(xs) <= len(ys) else 0
         if n * max(len(xs), 1) > b.budget:
             raise BddlError(f"forpairs over {len(xs)} and {len(ys)} objects would expand to {n} pairings "
@@ -422,6 +439,8 @@ def _quantified(b: _Build, e: Expr, env: dict[str, str], depth: int) -> Any:
     if len(args) != 2:
         raise BddlError(f"expected ({head} (?x - CATEGORY) FORMULA)", where=b.task.where(e))
     bound = _vars(b, args[0])
+    if head != "forall" and _ranges_over_dropped(b, e, [x for _, xs in bound for x in xs]):
+        return None
     if head == "forn":
         if len(bound) != 1:
             raise BddlError("forn binds one variable", where=b.task.where(args[0]))
@@ -444,6 +463,16 @@ def _quantified(b: _Build, e: Expr, env: dict[str, str], depth: int) -> Any:
     if head == "forall":
         return _combine("and", kids)
     return _combine("or", kids) if kids else ("or", [])
+
+
+def _ranges_over_dropped(b: _Build, e: Expr, names: list[str]) -> bool:
+    """True (and reported) when a counting quantifier ranges over an object without a node: its truth
+    would depend on objects the scene graph does not have, so it is dropped rather than made false."""
+    gone = [n for n in names if n not in b.refs]
+    if gone:
+        b.weakened = True
+        b.drop(b.task.echo(e), f"it ranges over {gone[0]}, which was dropped; the goal no longer asks for it", e)
+    return bool(gone)
 
 
 def _text(g: Any) -> str:
