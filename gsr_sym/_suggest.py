@@ -55,12 +55,12 @@ class Suggester:
         if prefixed:
             return min(prefixed, key=lambda c: (abs(len(c) - len(name)), c))
         pool = self.pool if len(self.pool) <= SMALL else self._shortlist(name)
-        hits = difflib.get_close_matches(name, pool, n=1, cutoff=0.6)
-        if hits:
-            return hits[0]
+        hit = best_match(name, pool)
+        if hit is not None:
+            return hit
         lowered = {c.lower(): c for c in pool}
-        hits = difflib.get_close_matches(low.replace(" ", "_"), list(lowered), n=1, cutoff=0.6)
-        return lowered[hits[0]] if hits else None
+        hit = best_match(low.replace(" ", "_"), list(lowered))
+        return lowered[hit] if hit is not None else None
 
     def _prefixed(self, low: str) -> list[str]:
         """Candidates that extend ``low`` or that ``low`` extends (case-insensitively)."""
@@ -89,6 +89,24 @@ class Suggester:
                 score.update(post)
         best = sorted(score.items(), key=lambda kv: (-kv[1], kv[0]))[:SHORTLIST]
         return sorted(self.pool[i] for i, _ in best)
+
+
+def best_match(word: str, pool: list[str], cutoff: float = 0.6) -> str | None:
+    """``difflib.get_close_matches(word, pool, n=1, cutoff=cutoff)``, exactly (the highest ratio,
+    ties to the larger string), faster: once a match is found, a candidate must reach its score,
+    so the cheap upper bounds (``real_quick_ratio``, ``quick_ratio``) discard most of the rest."""
+    s = difflib.SequenceMatcher()
+    s.set_seq2(word)
+    best: tuple[float, str] | None = None
+    n = len(word)
+    for x in sorted(pool, key=lambda c: abs(len(c) - n)):  # likely winners first: the bar rises early
+        s.set_seq1(x)
+        lim = cutoff if best is None else best[0]
+        if s.real_quick_ratio() >= lim and s.quick_ratio() >= lim:
+            r = s.ratio()
+            if r >= lim and (best is None or (r, x) > best):
+                best = (r, x)
+    return None if best is None else best[1]
 
 
 def _trigrams(text: str) -> set[str]:

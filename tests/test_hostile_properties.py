@@ -144,3 +144,14 @@ def test_any_reply_gives_a_step_report(reply):
     assert isinstance(parsed, Parsed)
     r = v.step(v.initial, reply).report
     assert r.text == reply and isinstance(r.valid, bool)
+
+
+@PROFILE
+@given(word=st.text("abc_1", max_size=8), pool=st.lists(st.text("abc_1", min_size=1, max_size=8), max_size=40))
+def test_best_match_is_difflibs_answer(word, pool):
+    import difflib
+
+    from gsr_sym._suggest import best_match
+
+    hits = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
+    assert best_match(word, pool) == (hits[0] if hits else None)
