@@ -78,7 +78,8 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="run a policy on GSR-Bench and write a results folder")
     b.add_argument("--policy", default="planner:fast-downward",
                    help="planner:<engine>, random or replay:<file> (default planner:fast-downward)")
-    b.add_argument("--suite", default="all", help="sod, sas, gcg or all (default)")
+    b.add_argument("--suite", default="all", help="sod, sas, gcg, all (default), or libero (with --tasks)")
+    b.add_argument("--tasks", metavar="DIR", help="with --suite libero: a folder of BDDL files (docs/import.md)")
     b.add_argument("--level", default="all", help="a level of the suite(s) or all (default)")
     b.add_argument("--task", action="append", help="only this task id (repeatable)")
     b.add_argument("--seeds", type=_positive, default=20, help="the first N frozen seeds of each cell (default 20)")
@@ -314,6 +315,18 @@ def _bench(args: argparse.Namespace) -> int:
 
     noise = _noise_rates(args.noise)
     make_policy(args.policy)  # check the name before starting workers
+    if args.suite == "libero" or args.tasks:
+        if args.suite != "libero" or not args.tasks:
+            raise GsrError("a folder of BDDL tasks runs as --suite libero --tasks DIR")
+        from pathlib import Path
+
+        from gsr_sym.bench.libero import run_libero
+
+        run_libero(args.policy, args.tasks, trials=args.trials, noise=noise, out=args.out, base_seed=args.seed,
+                   max_steps=args.max_steps)
+        sys.stdout.write((Path(args.out) / "table.md").read_text(encoding="utf-8"))
+        print(f"results: {args.out}/ (episodes.jsonl, summary.json, table.md)")
+        return EXIT_OK
     if args.task:
         for t in args.task:
             parse_task_id(t)

@@ -25,3 +25,14 @@ def test_tasks_from_a_folder_run_in_the_bench_environment(tmp_path):
     assert "| GOAL | 0 | 1.000 | 1.000 |" in (tmp_path / "out" / "table.md").read_text()
     assert len((tmp_path / "out" / "episodes.jsonl").read_text().splitlines()) == 2
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["settings"]["weakened"] == 1
+
+
+def test_the_cli_runs_the_libero_suite(tmp_path, capsys):
+    from gsr_sym.cli import main
+
+    out = tmp_path / "lib"
+    rc = main(["bench", "--suite", "libero", "--tasks", "problems/bddl", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0 and "| level |" in text and (out / "summary.json").is_file()
+    assert main(["bench", "--tasks", "problems/bddl"]) == 2  # a folder needs --suite libero
+    assert main(["bench", "--suite", "libero"]) == 2         # and the suite needs a folder
