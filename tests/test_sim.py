@@ -98,7 +98,7 @@ def test_free_motion_is_a_line_when_clear_and_rrt_around_an_obstacle(bare):
     m = motion.plan_free(world, a, b, ck, seed=0, time_cap=5.0)
     assert m.planner in ("rrtstar", "rrtconnect") and m.ok
     assert m.path[0] == pytest.approx(a) and m.path[-1] == pytest.approx(b)
-    assert all(ck.valid(q) for q in motion.densify(m.path, 0.02))
+    assert all(ck.valid(q) for q in motion.densify(m.path, 0.04))
     p.removeBody(wall)
 
 

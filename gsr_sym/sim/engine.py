@@ -20,6 +20,7 @@ from gsr_sym.sim.world import World, hold_joint
 
 CARRY = (0.0, -1.6, 0.0, -2.6, 0.0, 1.0, 0.785)  # tucked: the hand 5 cm ahead of the base, 47 cm up
 FRONT_REST = (0.0, 0.2, 0.0, -2.5, -2.85, 1.9, 0.75)  # the wrist flipped: the hand points forward, level
+VIA = (FRONT_REST, CARRY, (0.0, -0.6, 0.0, -2.6, -2.85, 1.6, 0.75))  # tried between two straight lines
 
 
 def _rest_for(world: World, orn) -> tuple[float, ...]:
@@ -147,7 +148,7 @@ class Engine:
                     except _Fail:
                         pass
                 if wp.optional:
-                    m = motion.plan_free(w, w.arm(), CARRY, checker, seed=self.seed)
+                    m = motion.plan_free(w, w.arm(), CARRY, checker, seed=self.seed, via=VIA)
                     if m.ok:
                         motion.execute(w, m.path)
                         logs.append(WaypointLog(i, wp.kind, wp.name, m.planner, time.perf_counter() - ts, m.length,
@@ -193,7 +194,7 @@ class Engine:
         if wp.kind in ("base", "free"):
             checker.allowed |= checker.touching()
         if wp.kind == "base":
-            m = motion.plan_free(w, w.arm(), CARRY, checker, seed=self.seed)
+            m = motion.plan_free(w, w.arm(), CARRY, checker, seed=self.seed, via=VIA)
             if not m.ok:  # the arm cannot tuck in collision-free: tuck anyway (logged)
                 m = motion.Motion((w.arm(), CARRY), "forced", 0.0, math.dist(w.arm(), CARRY))
             motion.execute(w, m.path)
@@ -242,7 +243,7 @@ class Engine:
             w.set_arm(start)  # the collision checks above moved the arm
             if goal is None:
                 raise _Fail("no_ik", f"{wp.name}: {why}")
-            m = motion.plan_free(w, start, goal, checker, seed=self.seed)
+            m = motion.plan_free(w, start, goal, checker, seed=self.seed, via=VIA)
             if not m.ok:
                 raise _Fail("no_path", f"{wp.name}: no collision-free path")
             motion.execute(w, m.path)

@@ -170,19 +170,25 @@ def path_length(path: Iterable[Config]) -> float:
 
 
 def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, seed: int = 0,
-              max_iterations: int = 1500, cost_slack: float = 1.3, after_first: int = 300,
-              time_cap: float = 3.0) -> Motion:
+              max_iterations: int = 800, cost_slack: float = 1.3, after_first: int = 100,
+              time_cap: float = 3.0, via: Sequence[Config] = ()) -> Motion:
     """A collision-free joint-space path from ``start`` to ``goal`` (``path=()`` when none is found).
 
     RRT* stops when its best cost is within ``cost_slack`` of the straight line's, ``after_first``
     iterations after its first solution, or after ``max_iterations`` (counted, not timed, so that a
-    seeded run plans the same path on a busy machine; ``time_cap`` seconds is only a safety net)."""
+    seeded run plans the same path on a busy machine; ``time_cap`` seconds is only a safety net).
+    Before RRT*, two straight lines through one of the ``via`` configurations are tried (a wrist
+    flip between a top-down and a level hand goes through its rest pose)."""
     t0 = time.perf_counter()
     checks0 = checker.checks
     if checker.segment(start, goal):
         return Motion((start, goal), "line", time.perf_counter() - t0, math.dist(start, goal), checker.checks - checks0)
     if not checker.valid(goal):
         return Motion((), "none", time.perf_counter() - t0, 0.0, checker.checks - checks0)
+    for mid in via:
+        if checker.valid(mid) and checker.segment(start, mid) and checker.segment(mid, goal):
+            path2 = (start, tuple(mid), goal)
+            return Motion(path2, "line+via", time.perf_counter() - t0, path_length(path2), checker.checks - checks0)
     from ompl import base as ob
     from ompl import geometric as og
     from ompl import util as ou
@@ -198,7 +204,7 @@ def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, se
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(lambda s: checker.valid(tuple(s[i] for i in range(7))))
     si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(0.02 / space.getMaximumExtent())  # a check every 0.02 rad
+    si.setStateValidityCheckingResolution(0.04 / space.getMaximumExtent())  # a check every 0.04 rad, as the line
     s0, s1 = space.allocState(), space.allocState()
     for i in range(7):
         s0[i], s1[i] = start[i], goal[i]
@@ -232,7 +238,7 @@ def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, se
             ss.simplifySolution()
             sol = ss.getSolutionPath()
             cand = tuple(tuple(sol.getState(k)[i] for i in range(7)) for k in range(sol.getStateCount()))
-            if all(checker.segment(a, b, 0.02) for a, b in zip(cand, cand[1:])):  # our own resolution
+            if all(checker.segment(a, b) for a, b in zip(cand, cand[1:])):  # as the line: 0.04 rad in every joint
                 path = cand
                 name = planner_name
                 break

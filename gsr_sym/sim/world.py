@@ -348,7 +348,10 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     for k, fid in enumerate(furniture + grounded):
         sx, sy, sz = sizes[fid]
         if kinds[fid] == "furniture" and on_surface.get(fid):
-            sx, sy = _surface_size(on_surface[fid], sizes, kinds, sx, sy, rng)
+            # room for what stands on the top, and for the boxes stacked on those (unstacked later)
+            stacked = [n for n in support if kinds[n] == "box" and n not in on_surface[fid]
+                       and _rests_on(n, fid, support)]
+            sx, sy = _surface_size(on_surface[fid] + stacked, sizes, kinds, sx, sy, rng)
             sizes[fid] = (sx, sy, sz)
         x = 0.0 if k == 0 else x_next + 0.55 + sx / 2
         placed[fid] = (x, 0.0, 0.0, 0.0)
@@ -543,6 +546,17 @@ def _pack(things: list[str], sizes: dict, kinds: dict, width: float, depth: floa
         x += fx
         row_h = max(row_h, fy)
     return out
+
+
+def _rests_on(node: str, furniture: str, support: dict) -> bool:
+    seen = set()
+    cur = node
+    while cur in support and cur not in seen:
+        seen.add(cur)
+        cur = support[cur][1]
+        if cur == furniture:
+            return True
+    return False
 
 
 def _surface_size(things: list[str], sizes: dict, kinds: dict, sx: float, sy: float,
