@@ -18,6 +18,7 @@ Stages (each skipped when its output exists, each resumable inside):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -91,7 +92,8 @@ def stage_sft(out: Path, config: str) -> None:
     from gsr_sym.train.sft import run_sft
 
     if not (out / "sft" / "final" / "gsr_policy.json").is_file():
-        run_sft(load_sft(config, out=str(out / "sft")))
+        cfg = load_sft(config, out=str(out / "sft"))
+        run_sft(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
 
 
 def stage_grpo(out: Path, config: str) -> None:
@@ -99,7 +101,8 @@ def stage_grpo(out: Path, config: str) -> None:
     from gsr_sym.train.grpo import run_grpo
 
     if not (out / "grpo" / "final" / "gsr_policy.json").is_file():
-        run_grpo(load_grpo(config, out=str(out / "grpo"), init=str(out / "sft" / "final")))
+        cfg = load_grpo(config, out=str(out / "grpo"), init=str(out / "sft" / "final"))
+        run_grpo(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
 
 
 def stage_eval(out: Path, only: Sequence[str] = ()) -> None:

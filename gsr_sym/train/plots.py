@@ -7,7 +7,13 @@ from pathlib import Path
 
 
 def _rows(folder: Path) -> list[dict]:
-    return [json.loads(x) for x in (folder / "log.jsonl").read_text(encoding="utf-8").splitlines() if x.strip()]
+    """The log's rows, one per step and kind (a resumed run logs the steps after its checkpoint again:
+    the last line of a step wins)."""
+    rows = [json.loads(x) for x in (folder / "log.jsonl").read_text(encoding="utf-8").splitlines() if x.strip()]
+    last: dict[tuple, dict] = {}
+    for r in rows:
+        last[(r["step"], "train_loss" in r)] = r
+    return [last[k] for k in sorted(last)]
 
 
 def _smooth(ys: list[float], k: int) -> list[float]:
