@@ -486,3 +486,12 @@ def test_only_gsr_errors_escape_the_library(tmp_path):
             read_json(tmp_path / "x.json", error=PlanFormatError)
     with pytest.raises(GsrError):
         read_json(tmp_path, error=GsrError)
+
+
+@pytest.mark.parametrize("argv", [("render", "FIFO"), ("check", "/dev/zero"), ("import", "FIFO"), ("import", "/dev/zero"),
+                                  ("sim", "run", "FIFO"), ("verify", "--jsonl", "/dev/zero"),
+                                  ("datagen", "--check", "/dev/zero"), ("prompt", "no-such-task")])
+def test_every_command_refuses_unreadable_input_with_exit_2(capsys, fifo, argv):
+    argv = [str(fifo) if a == "FIFO" else a for a in argv]
+    rc, _, err = run(capsys, *argv)
+    one_error(rc, err)

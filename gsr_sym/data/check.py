@@ -49,6 +49,10 @@ def _check_file(path: str) -> tuple[int, Counter, list[str], list[tuple[str, str
 
 
 def check_folder(folder: str | Path, *, workers: int = 1, limit: int = 50) -> CheckReport:
+    from gsr_sym.data.shards import DataError
+
+    if not (Path(folder) / "shards").is_dir():
+        raise DataError("not a datagen folder (no shards/ inside)", where=shown(str(folder)))
     files = sorted(str(p) for p in (Path(folder) / "shards").glob("part-*.jsonl"))
     rep = CheckReport()
     if workers > 1 and len(files) > 1:
