@@ -59,7 +59,6 @@ def mean_total_reward(model: Any, records: list[dict[str, Any]], *, samples: int
 
     sampled: list[str] = []
     greedy: list[str] = []
-    cols: dict[str, list[str]] = {"scene": [], "goal": []}
     for i, r in enumerate(records):
         greedy.append(model.generate(r["prompt"], max_new_tokens=max_new_tokens))
         for j in range(samples):
@@ -68,7 +67,6 @@ def mean_total_reward(model: Any, records: list[dict[str, Any]], *, samples: int
     many = {"scene": [r["scene"] for r in records for _ in range(samples)],
             "goal": [r["goal"] for r in records for _ in range(samples)]}
     one = {"scene": [r["scene"] for r in records], "goal": [r["goal"] for r in records]}
-    del cols
     out = {}
     for label, comps, c in (("sampled", sampled, many), ("greedy", greedy, one)):
         for name, f in (("total", total_reward), ("step", step_reward), ("grounding", grounding_reward),
