@@ -77,7 +77,8 @@ def _parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="run a policy on GSR-Bench and write a results folder")
     b.add_argument("--policy", default="planner:fast-downward",
-                   help="planner:<engine>, random or replay:<file> (default planner:fast-downward)")
+                   help="planner:<engine>, random, replay:<file>, hf:<dir>, smollm2 or openai:<base_url>#<model>, "
+                   "with ?mode=free|grammar|rank|feedback (default planner:fast-downward)")
     b.add_argument("--suite", default="all", help="sod, sas, gcg, all (default), or libero (with --tasks)")
     b.add_argument("--tasks", metavar="DIR", help="with --suite libero: a folder of BDDL files (docs/import.md)")
     b.add_argument("--level", default="all", help="a level of the suite(s) or all (default)")
