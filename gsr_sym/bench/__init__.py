@@ -59,14 +59,17 @@ def optimal_lengths() -> dict[str, int]:
     return best
 
 
-def make(task: str, *, noise: float = 0.0, max_steps: int | None = None, render_mode: str | None = None) -> "GSREnv":
-    """The environment of one frozen task, e.g. ``make("sod-easy-00")``."""
+def make(task: str, *, noise: float = 0.0, max_steps: int | None = None, render_mode: str | None = None,
+         physics: bool = False) -> "GSREnv":
+    """The environment of one frozen task, e.g. ``make("sod-easy-00")``; ``physics=True`` executes
+    each step in pybullet (the sim extra, docs/physics.md)."""
     from gsr_sym.bench.env import GSREnv
     from gsr_sym.bench.freeze import load_task
 
     t = load_task(task)
+    extra = {"physics": True} if physics else {}
     return GSREnv(t, noise=noise, max_steps=max_steps, optimal_length=optimal_lengths().get(t.id),
-                  render_mode=render_mode)
+                  render_mode=render_mode, **extra)
 
 
 def make_all(suite: str | None = None, level: str | None = None, **kwargs) -> list["GSREnv"]:
