@@ -32,7 +32,7 @@ at the first failure.
 from __future__ import annotations
 
 import enum
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -505,11 +505,10 @@ class Verifier:
         added_edges, removed_edges, states = hit
         w = self._word
         if moved and self._beside:
-            added_edges, removed_edges = list(added_edges), list(removed_edges)
-            b0 = self._beside_alive(moved, lambda y: moved[y] if y in moved else after.loc.get(y))
-            b1 = self._beside_alive(moved, after.loc.get)
-            added_edges += sorted(b1 - b0)
-            removed_edges += sorted(b0 - b1)
+            gained, lost = self._beside_change(moved, after)
+            if gained or lost:
+                added_edges = (*added_edges, *sorted(gained))
+                removed_edges = (*removed_edges, *sorted(lost))
         hb, ha = held_before, after.held
         holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
         return Delta(tuple(added_edges), tuple(removed_edges), states, holding)
@@ -530,16 +529,32 @@ class Verifier:
         states = tuple(StateChange(n, tuple(sorted(r)), tuple(sorted(ad))) for n, (r, ad) in sorted(changes.items()))
         return added_edges, removed_edges, states
 
-    def _beside_alive(self, moved: Iterable[str], loc: Callable[[str], Atom | None]) -> set[Edge]:
-        """The beside edges of ``moved`` objects whose two ends are where they started."""
+    def _beside_change(self, moved: dict[str, Atom | None], after: _Where) -> tuple[set[Edge], set[Edge]]:
+        """(gained, lost) beside edges of a step.  An edge is alive while both ends are where they
+        started, so it can change only when a moved end went home or left it; the other moved
+        objects (most moves: from the gripper to a new place) are skipped without a look at
+        their edges."""
         home = self.problem._home
-        out = set()
-        for x in moved:
-            for e in self._beside.get(x, ()):
+        beside = self._beside
+        gained: set[Edge] = set()
+        lost: set[Edge] = set()
+        for x, before in moved.items():
+            edges = beside.get(x)
+            if not edges:
+                continue
+            h = home.get(x)
+            if (before == h) == (after.loc.get(x) == h):
+                continue  # its home status is unchanged: its edges change only through the other end
+            for e in edges:
                 s, t = self._ids[e.source], self._ids[e.target]
-                if loc(s) == home.get(s) and loc(t) == home.get(t):
-                    out.add(e)
-        return out
+                was = (moved[s] if s in moved else after.loc.get(s)) == home.get(s) and \
+                    (moved[t] if t in moved else after.loc.get(t)) == home.get(t)
+                now = after.loc.get(s) == home.get(s) and after.loc.get(t) == home.get(t)
+                if now and not was:
+                    gained.add(e)
+                elif was and not now:
+                    lost.add(e)
+        return gained, lost
 
     # -- whole plans ------------------------------------------------------------
     def verify(self, plan: Iterable[str | Mapping[str, Any]], *, mode: str = "continue",
