@@ -6,9 +6,10 @@ whole plan object with its scene inline (what an evaluation harness streams).  T
 processes, best of ``--repeat``:
 
 - the same stream in process (``BatchVerifier.jsonl`` + ``ReportWriter``, exactly what the command
-  runs), timed in chunks of ``--chunk`` lines after a warm-up pass; the best chunk gives the rate of
-  one core, as ``bench_verify.py`` takes the best of runs (on a shared 2-core machine the slower
-  chunks measure the neighbours);
+  runs), timed in chunks of ``--chunk`` lines after a warm-up chunk that compiles the tasks (the
+  timed chunks are plans the warm-up has not seen); the best chunk gives the rate of one core, as
+  ``bench_verify.py`` takes the best of runs (on a shared 2-core machine the slower chunks measure
+  the neighbours);
 - ``gsr-sym verify --jsonl FILE`` (start-up included; output to /dev/null): plans per second;
 - ``gsr-sym verify plan.json``, one process per plan, on a sample of the same plans: seconds per plan
   (the start-up a harness pays without the stream);
@@ -73,7 +74,7 @@ def in_process(data: bytes, chunk: int) -> tuple[float, float]:
     for o in batch.jsonl(io.BytesIO(b"".join(lines[:chunk]))):  # warm-up: compile the tasks once
         sink.write(writer.line(o, key="line", value=1))
     rates = []
-    for start in range(0, len(lines), chunk):
+    for start in range(chunk, len(lines), chunk):  # only plans the warm-up has not seen
         part = io.BytesIO(b"".join(lines[start:start + chunk]))
         t0 = time.perf_counter()
         n = 0
