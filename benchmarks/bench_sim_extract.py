@@ -16,20 +16,13 @@ import time
 def main() -> int:
     from gsr_sym.bench import task_ids
     from gsr_sym.bench.freeze import load_task
-    from gsr_sym.sim.extract import extract, symbolic_difference
-    from gsr_sym.sim.world import build
+    from gsr_sym.sim.extract import scene_check
 
     t0 = time.perf_counter()
     bad: dict[str, list[str]] = {}
     ids = task_ids()
     for tid in ids:
-        graph = load_task(tid).graph
-        with build(graph, seed=0) as world:
-            diffs = symbolic_difference(graph, extract(world))
-            world.p.performCollisionDetection()
-            deep = [c for c in world.p.getContactPoints() if c[8] < -0.003 and c[1] != world.robot]
-            if deep:
-                diffs.append(f"{len(deep)} contacts deeper than 3 mm")
+        diffs = scene_check(load_task(tid).graph, seed=0)
         if diffs:
             bad[tid] = diffs
     dt = time.perf_counter() - t0

@@ -11,7 +11,7 @@ pytest.importorskip("ompl")
 
 from gsr_sym.bench import task_ids  # noqa: E402
 from gsr_sym.bench.freeze import load_task  # noqa: E402
-from gsr_sym.sim.extract import Thresholds, extract, symbolic_difference  # noqa: E402
+from gsr_sym.sim.extract import Thresholds, extract, scene_check  # noqa: E402
 from gsr_sym.sim.world import build  # noqa: E402
 
 
@@ -23,13 +23,7 @@ def test_frozen_scenes_extract_to_their_source_graph():
     ids = task_ids()
     assert len(ids) == 180
     for tid in random.Random(9).sample(ids, 60):
-        graph = load_task(tid).graph
-        with build(graph, seed=0) as world:
-            diffs = symbolic_difference(graph, extract(world))
-            world.p.performCollisionDetection()
-            deep = [c for c in world.p.getContactPoints() if c[8] < -0.003 and c[1] != world.robot]
-            if deep:
-                diffs.append(f"{len(deep)} contacts deeper than 3 mm")
+        diffs = scene_check(load_task(tid).graph, seed=0)
         if diffs:
             bad[tid] = diffs
     assert not bad, bad

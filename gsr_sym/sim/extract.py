@@ -159,3 +159,17 @@ def symbolic_difference(expected: SceneGraph, observed: SceneGraph) -> list[str]
     if expected.holding != observed.holding:
         out.append(f"holding: expected {expected.holding}, observed {observed.holding}")
     return out
+
+
+def scene_check(graph: SceneGraph, *, seed: int = 0, depth: float = 0.003) -> list[str]:
+    """Build ``graph``, settle, extract: its differences from the source graph, plus contacts that
+    sink deeper than ``depth`` metres (an unsettled, colliding layout); empty when all is well."""
+    from gsr_sym.sim.world import build
+
+    with build(graph, seed=seed) as world:
+        diffs = symbolic_difference(graph, extract(world))
+        world.p.performCollisionDetection()
+        deep = [c for c in world.p.getContactPoints() if c[8] < -depth and c[1] != world.robot]
+        if deep:
+            diffs.append(f"{len(deep)} contacts deeper than {depth * 1000:.0f} mm")
+    return diffs
