@@ -138,3 +138,27 @@ def test_datasets_reads_the_shards(dataset):
     datasets = pytest.importorskip("datasets")
     ds = datasets.load_dataset("json", data_files=sorted(str(p) for p in (dataset / "shards").glob("*.jsonl")))
     assert ds["train"].num_rows == 700
+
+
+def test_planning_only_compact_set_reverifies_and_default_configs_keep_their_form(dataset, tmp_path):
+    plan = SetPlan(samples=3 * 60, seed=0, per_scene=60, kinds=("planning",), variants=1, prompt="compact")
+    out = tmp_path / "plan"
+    manifest = run(out, plan, workers=1)
+    assert manifest is not None and set(manifest["kinds"]) == {"planning"}
+    rows = _rows(out)
+    rep = check_folder(out)
+    assert rep.ok and rep.samples == len(rows), rep.failures
+    # one augmented copy of every decision point: each (state, next action) appears once
+    assert len({(r["scene_id"], r["scene"], r["messages"][2]["content"]) for r in rows}) == len(rows)
+    assert len({r["scene"] for r in rows}) > 0.8 * len(rows)
+    # later steps, not only first steps: states after a place are there
+    assert any("robot: empty" in r["messages"][1]["content"] and ", in " in r["messages"][1]["content"] for r in rows)
+    user = rows[0]["messages"][1]["content"]
+    assert "\ntask: " in user and user.splitlines()[-2].startswith("robot: ")
+    cfg = json.loads((out / "config.json").read_text())
+    assert (cfg["kinds"], cfg["variants"], cfg["prompt"]) == (["planning"], 1, "compact")
+    run(out, plan, workers=1)  # resume: the same set is recognised
+    # a default plan's config.json has none of the new keys (existing sets stay byte-identical)
+    assert not {"kinds", "variants", "prompt"} & set(json.loads((dataset / "config.json").read_text()))
+    with pytest.raises(Exception, match="unknown sample kind"):
+        SetPlan(samples=10, kinds=("plannnig",))

@@ -205,3 +205,28 @@ def test_import_gsr_sym_policy_does_not_import_torch():
     code = "import sys, gsr_sym.policy, gsr_sym.train, gsr_sym.bench.policies; print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+def test_compact_template_renders_the_observed_graph_as_the_data_engine_does(tmp_path):
+    from gsr_sym.data import SetPlan, run
+    from gsr_sym.policy.prompt import compact_scene
+
+    t = load_template("compact")
+    assert t.scene == "compact"
+    env = bench.make("sas-simple-00")
+    obs, info = env.reset(seed=0)
+    text = t.scene_text(obs, info)
+    assert "red_box: closed, on table" in text.splitlines() and "yogurt_1: white, in yellow_box" in text and text.endswith("robot: empty")
+    env.step("open yellow_box")
+    obs, _, _, _, info = env.step("pick yogurt_1")
+    text = t.scene_text(obs, info)
+    assert "yogurt_1: white, held" in text.splitlines() and text.endswith("robot: holding yogurt_1")
+    with pytest.raises(LMError, match="needs the observed scene graph"):
+        t.scene_text(obs, None)
+    # the data engine's compact planning samples are this template's messages of their own scene
+    run(tmp_path / "d", SetPlan(samples=60, seed=0, per_scene=60, kinds=("planning",), variants=3, prompt="compact"),
+        workers=1, progress=False)
+    rows = [json.loads(x) for x in (tmp_path / "d" / "shards" / "part-00000.jsonl").read_text().splitlines()]
+    row = next(r for r in rows if json.loads(r["params"])["shuffle"] == 0)
+    msgs = t.messages(scene=compact_scene(json.loads(row["scene"])), instruction=row["instruction"])
+    assert msgs == row["messages"][:2]

@@ -61,11 +61,15 @@ class SceneStats:
 
 
 def _bases(trajs: list[tuple[str, ...]], starts: list[int], states: list[list[frozenset]], verifier: Verifier, space: list[str],
-           rng: random.Random) -> dict[str, list[Base]]:
+           rng: random.Random, kinds: tuple[str, ...] = ()) -> dict[str, list[Base]]:
     pools: dict[str, list[Base]] = {k: [] for k in KINDS}
     seen: set = set()
+    if kinds and not set(kinds) & {"grounding", "world_model", "precondition"}:
+        return _plan_bases(trajs, starts, states, kinds, rng)
 
     def add(key: tuple, base: Base) -> None:
+        if kinds and base.kind not in kinds:
+            return
         if key not in seen:
             seen.add(key)
             pools[base.kind].append(base)
@@ -91,6 +95,30 @@ def _bases(trajs: list[tuple[str, ...]], starts: list[int], states: list[list[fr
             r = verifier.step(state, a).report
             if not r.valid and r.unmet:
                 add(("precondition", state, a), Base("precondition", ti, t, action=a))
+    for k in KINDS:
+        rng.shuffle(pools[k])
+    return pools
+
+
+def _plan_bases(trajs: list[tuple[str, ...]], starts: list[int], states: list[list[frozenset]],
+                kinds: tuple[str, ...], rng: random.Random) -> dict[str, list[Base]]:
+    """The bases of the trajectory kinds only (planning, goal, forward): no per-state action scan."""
+    pools: dict[str, list[Base]] = {k: [] for k in KINDS}
+    seen: set = set()
+    for ti, cmds in enumerate(trajs):
+        st = states[ti]
+        for t in range(len(cmds) + 1):
+            cands = []
+            if t >= starts[ti]:
+                cands.append((("planning", st[t], cmds[t] if t < len(cmds) else "END"), Base("planning", ti, t)))
+            if t < len(cmds):
+                cands.append((("goal", st[t], st[-1]), Base("goal", ti, t)))
+            for n in range(1, min(MAX_FORWARD, len(cmds) - t) + 1):
+                cands.append((("forward", st[t], st[t + n]), Base("forward", ti, t, n)))
+            for key, base in cands:
+                if base.kind in kinds and key not in seen:
+                    seen.add(key)
+                    pools[base.kind].append(base)
     for k in KINDS:
         rng.shuffle(pools[k])
     return pools
@@ -126,8 +154,16 @@ def _order(pools: dict[str, list[Base]], quota: int) -> Iterator[Base]:
 
 
 def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPLES_PER_SCENE,
-                  intermediate: bool = True) -> tuple[list[dict[str, Any]], SceneStats]:
-    """The samples of scene ``index`` of dataset seed ``seed`` (at most ``quota``), deduplicated."""
+                  intermediate: bool = True, kinds: tuple[str, ...] = (), variants: int = 0,
+                  prompt: str = "") -> tuple[list[dict[str, Any]], SceneStats]:
+    """The samples of scene ``index`` of dataset seed ``seed`` (at most ``quota``), deduplicated.
+
+    ``kinds``: only these sample kinds (all six when empty); ``variants``: at most this many
+    augmentation variants per base sample (all of the paper's factors when 0), a different
+    subset for each base; ``prompt``: ``"compact"`` writes planning samples in the compact
+    policy template's form (gsr_sym/policy/templates/compact.toml).  The defaults give the
+    engine's original samples, byte for byte.
+    """
     task = scene_task(seed, index)
     rng = random.Random(f"gsr-sym/data/{seed}/{index}")
     problem, trajectories = build_trajectories(task, cache, rng, intermediate=intermediate)
@@ -155,14 +191,19 @@ def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPL
             states.append(st)
         instr = tuple(rename_text(p, words) for p in phrasings(task.instruction, task.family.paraphrases, scene_id))
         worlds.append((mapping, prob, ver, states, g, instr, {}))
-    pools = _bases(trajs, [t.start for t in trajectories], worlds[0][3], worlds[0][2], command_space(problem.graph, problem), rng)
+    pools = _bases(trajs, [t.start for t in trajectories], worlds[0][3], worlds[0][2], command_space(problem.graph, problem), rng,
+                   tuple(kinds))
     meta = {"scene_id": scene_id, "task": task.id, "cell": task.cell, "split": split_of(scene_id)}
     rows: list[dict[str, Any]] = []
     ids: set[str] = set()
     for base in _order(pools, quota):
         if len(rows) >= quota:
             break
-        for v in _variants(base.kind):
+        vs = _variants(base.kind)
+        if variants:
+            first = stable_int(f"{scene_id}/{base.kind}/{base.traj}/{base.t}/{base.n}/{base.action}", "variants") % len(vs)
+            vs = (vs[first:] + vs[:first])[:variants]
+        for v in vs:
             if len(rows) >= quota:
                 break
             mapping, prob, _, states, g, instr, jcache = worlds[v["naming"]]
@@ -187,6 +228,9 @@ def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPL
                 params["template"] = v["template"]
             if "end" in v:
                 params["end"] = v["end"]
+            if prompt and base.kind == "planning":
+                params["prompt"] = prompt
+                params["shuffle"] = v["shuffle"]
             text = None
             if base.kind != "grounding":
                 text = instr[min(v["phrasing"], len(instr) - 1)]

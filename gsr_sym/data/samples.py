@@ -143,7 +143,10 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
             raise LabelError("a scene-grounding sample has no actions")
         return (f"Scene description: {describe(g, int(params['template']), seed)}\nGive the scene graph.",
                 _sg(g, seed))
-    sg = f"Scene graph:\n{_sg(g, seed)}\n"
+    if kind == "planning" and "prompt" in params:
+        sg = ""
+    else:
+        sg = f"Scene graph:\n{_sg(g, seed)}\n"
     if kind == "world_model":
         (a,) = actions
         r = c.verifier.step(c.problem.init, a).report
@@ -160,7 +163,12 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
         state = _run(c, actions)
         if c.problem.goal is None or not holds(c.problem.goal, state):
             raise LabelError("the actions do not reach the goal")
-        return f"{sg}{_task(instruction)}Next action?", (actions[0] if actions else "END")
+        answer = actions[0] if actions else "END"
+        if "prompt" in params:
+            t = prompt_template(str(params["prompt"]))
+            text = compact_scene(g.to_dict(), seed=seed if params.get("shuffle") else None)
+            return t.messages(scene=text, instruction=instruction or "")[1]["content"], answer
+        return f"{sg}{_task(instruction)}Next action?", answer
     if kind == "goal":
         state = _run(c, actions)
         if c.problem.goal is None or not holds(c.problem.goal, state):
@@ -179,11 +187,34 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
     raise LabelError(f"unknown sample kind '{kind}'")
 
 
+@functools.lru_cache(maxsize=8)
+def prompt_template(name: str):
+    """A policy prompt template (gsr_sym/policy/templates) for planning samples written in its form;
+    only templates whose scene form the engine can render (``compact``)."""
+    from gsr_sym.policy.errors import LMError
+    from gsr_sym.policy.prompt import load_template
+
+    try:
+        t = load_template(name)
+    except LMError as exc:
+        raise LabelError(str(exc)) from None
+    if t.scene != "compact":
+        raise LabelError(f"template '{name}' does not use the compact scene form; the engine writes only those")
+    return t
+
+
+def compact_scene(graph: dict, *, seed: int | None = None) -> str:
+    from gsr_sym.policy.prompt import compact_scene as cs
+
+    return cs(graph, seed=seed)
+
+
 def make_row(kind: str, scene: str, goal: str | None, instruction: str | None, actions: Sequence[str],
              params: dict[str, Any], meta: dict[str, Any]) -> dict[str, Any]:
     """One JSONL row: chat ``messages`` plus the columns the check and the rewards read."""
     user, assistant = compute(kind, scene, goal, instruction, actions, params)
-    messages = [{"role": "system", "content": SYSTEM[kind]}, {"role": "user", "content": user},
+    system = prompt_template(str(params["prompt"])).system if kind == "planning" and "prompt" in params else SYSTEM[kind]
+    messages = [{"role": "system", "content": system}, {"role": "user", "content": user},
                 {"role": "assistant", "content": assistant}]
     sid = hashlib.sha256(json.dumps(messages, ensure_ascii=False, separators=(",", ":")).encode()).hexdigest()[:20]
     return {"id": sid, "kind": kind, **meta, "scene": scene, "goal": goal, "instruction": instruction,

@@ -49,6 +49,33 @@ class SetPlan:
     scenes_per_shard: int = SCENES_PER_SHARD
     intermediate: bool = True
     version: str = GENERATOR_VERSION
+    #: only these sample kinds (empty: all six, in their shares)
+    kinds: tuple[str, ...] = ()
+    #: augmentation variants per base sample (0: all of the paper's factors)
+    variants: int = 0
+    #: planning samples in a policy template's form ("compact"; "": the engine's own prompt)
+    prompt: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kinds", tuple(self.kinds))
+        from gsr_sym.data.samples import KINDS
+
+        bad = [k for k in self.kinds if k not in KINDS]
+        if bad:
+            raise DataError(f"unknown sample kind '{bad[0]}'; known: {', '.join(KINDS)}", where="kinds")
+        if self.variants < 0:
+            raise DataError("variants must be >= 0", where="variants")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plan as config.json holds it; the options added later appear only when set, so an
+        existing set's config.json (and manifest) stays byte-identical."""
+        d = asdict(self)
+        for key, default in (("kinds", ()), ("variants", 0), ("prompt", "")):
+            if d[key] == default:
+                del d[key]
+        if "kinds" in d:
+            d["kinds"] = list(d["kinds"])
+        return d
 
     @property
     def scenes(self) -> int:
@@ -77,10 +104,10 @@ def prepare(out: str | Path, plan: SetPlan) -> Path:
     """Create ``out`` with its config, or check that an existing one is the same set (resume)."""
     out = Path(out)
     cfg = out / "config.json"
-    text = json.dumps(asdict(plan), indent=1, sort_keys=True) + "\n"
+    text = json.dumps(plan.to_dict(), indent=1, sort_keys=True) + "\n"
     if cfg.is_file():
         old = json.loads(cfg.read_text(encoding="utf-8"))
-        if old != asdict(plan):
+        if old != plan.to_dict():
             raise DataError(f"{out} holds another set ({old}); use a new folder or the same options",
                             where=str(cfg))
     else:
@@ -129,7 +156,8 @@ def make_shard(out: str | Path, plan: SetPlan, i: int) -> dict[str, Any]:
     seen: set[str] = set()
     scenes = []
     for s in plan.scene_range(i):
-        rows, stats = scene_samples(plan.seed, s, cache, quota=plan.quota(s), intermediate=plan.intermediate)
+        rows, stats = scene_samples(plan.seed, s, cache, quota=plan.quota(s), intermediate=plan.intermediate,
+                                    kinds=plan.kinds, variants=plan.variants, prompt=plan.prompt)
         for r in rows:
             if r["id"] in seen:
                 continue
@@ -194,7 +222,7 @@ def finalize(out: str | Path) -> dict[str, Any] | None:
         planner_s += meta["planner_seconds"]
         seconds += meta["seconds"]
     manifest = {
-        "generator_version": plan.version, "config": asdict(plan), "samples": sum(kinds.values()),
+        "generator_version": plan.version, "config": plan.to_dict(), "samples": sum(kinds.values()),
         "kinds": dict(sorted(kinds.items())), "cells": dict(sorted(cells.items())),
         "splits": dict(sorted(splits.items())), "shards": plan.shards, "scenes": len(tasks),
         "scenes_skipped": skipped,

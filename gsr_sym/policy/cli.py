@@ -16,7 +16,7 @@ from gsr_sym.errors import GsrError
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gsr-sym prompt", description="print the policy prompt of a GSR-Bench task")
     p.add_argument("task", help="a frozen task id, e.g. sod-easy-00")
-    p.add_argument("--template", default="gsr", help="gsr (the paper's prompt), engine (the data engine's) or a .toml")
+    p.add_argument("--template", default="gsr", help="gsr (the paper's prompt), engine (the data engine's), compact (the CPU recipe's) or a .toml")
     p.add_argument("--history", action="append", default=[], metavar="ACTION",
                    help="execute ACTION first and show it in the history (repeatable)")
     p.add_argument("--candidates", action="store_true", help="also list the actions rank decoding scores")
@@ -44,7 +44,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         goal = grounded_goal(env.task, info)
         for a in args.history:
             obs, _, _, _, info = env.step(a)
-        messages = template.messages(scene=obs["scene"], instruction=obs["instruction"], history=args.history,
+        messages = template.messages(scene=template.scene_text(obs, info), instruction=obs["instruction"], history=args.history,
                                      objects=obs["objects"])
         if args.json:
             print(json.dumps(messages, indent=1))

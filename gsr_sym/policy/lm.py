@@ -80,9 +80,11 @@ class LMPolicy:
         self._history = []
         self._step = 0
 
-    def messages(self, observation: dict[str, Any], feedback: list[tuple[str, str]] = ()) -> list[dict[str, str]]:
+    def messages(self, observation: dict[str, Any], feedback: list[tuple[str, str]] = (),
+                 info: dict[str, Any] | None = None) -> list[dict[str, str]]:
         hist = self._history[-self.decoding.history:] if self.decoding.history else []
-        return self.template.messages(scene=observation["scene"], instruction=observation["instruction"],
+        return self.template.messages(scene=self.template.scene_text(observation, info),
+                                      instruction=observation["instruction"],
                                       history=hist, objects=observation["objects"], feedback=feedback)
 
     def _seed(self) -> int:
@@ -103,17 +105,17 @@ class LMPolicy:
             space = action_space(self._task, info, self._goal)
             cands = space.executable()
             self.calls += 1
-            scores = self.model.score(self.messages(observation), cands, mean=self.decoding.score == "mean")
+            scores = self.model.score(self.messages(observation, info=info), cands, mean=self.decoding.score == "mean")
             reply = cands[max(range(len(cands)), key=lambda i: (scores[i], -i))]
         elif mode == "grammar":
-            reply = self._generate(self.messages(observation), constrained=grammar(observation["objects"]))
+            reply = self._generate(self.messages(observation, info=info), constrained=grammar(observation["objects"]))
         elif mode == "free":
-            reply = self._generate(self.messages(observation))
+            reply = self._generate(self.messages(observation, info=info))
         else:  # feedback
             space = action_space(self._task, info, self._goal)
             feedback: list[tuple[str, str]] = []
             while True:
-                reply = self._generate(self.messages(observation, feedback))
+                reply = self._generate(self.messages(observation, feedback, info))
                 verdict = space.check(reply)
                 if verdict.valid or len(feedback) >= self.decoding.k:
                     break

@@ -5,8 +5,14 @@ use ``{scene}`` (the rendered scene graph), ``{instruction}``, ``{history}`` (th
 ``; ``-separated) and ``{objects}`` (the ids); ``feedback`` uses ``{action}`` and ``{message}``
 (the verifier's explanation of a rejected action) and is appended to the user turn.
 
-Built in: ``gsr`` (the paper's prompt, for zero-shot models) and ``engine`` (the data engine's
-planning prompt, for models trained on its samples).  A path to a ``.toml`` file works too.
+An optional ``scene`` key picks the scene's text form: ``text`` (the default: the observation's
+three lines, gsr_sym/render.py) or ``compact`` (one short line per object with its category,
+colour, states and relations, then the robot line: :func:`compact_scene`, rendered from the
+observed scene-graph dict).
+
+Built in: ``gsr`` (the paper's prompt, for zero-shot models), ``engine`` (the data engine's
+planning prompt, for models trained on its samples) and ``compact`` (the compact planning prompt
+of the CPU recipe).  A path to a ``.toml`` file works too.
 """
 
 from __future__ import annotations
@@ -21,9 +27,12 @@ from gsr_sym._suggest import did_you_mean
 from gsr_sym.policy.errors import LMError
 
 TEMPLATES = Path(__file__).parent / "templates"
-_KEYS = ("system", "user", "feedback", "history_empty")
+_KEYS = ("system", "user", "feedback", "history_empty", "scene")
+SCENE_FORMATS = ("text", "compact")
+#: relation words of the compact form (the rest appear as they are)
+_REL = {"ontop": "on", "inside": "in"}
 _FIELDS = {"user": {"scene", "instruction", "history", "objects"}, "feedback": {"action", "message"},
-           "system": set(), "history_empty": set()}
+           "system": set(), "history_empty": set(), "scene": set()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +42,18 @@ class Template:
     user: str
     feedback: str
     history_empty: str = "none"
+    #: the scene's text form: "text" (the observation's) or "compact" (:func:`compact_scene`)
+    scene: str = "text"
+
+    def scene_text(self, observation: dict, info: dict | None = None) -> str:
+        """The scene as this template shows it: the observation's text, or the compact form of
+        ``info["graph"]`` (the observed scene graph as a dict)."""
+        if self.scene == "compact":
+            if not info or "graph" not in info:
+                raise LMError("the compact scene form needs the observed scene graph (info['graph'])",
+                              where=f"template {self.name}")
+            return compact_scene(info["graph"])
+        return observation["scene"]
 
     def messages(self, *, scene: str, instruction: str, history: Sequence[str] = (),
                  objects: Sequence[str] = (), feedback: Sequence[tuple[str, str]] = ()) -> list[dict[str, str]]:
@@ -75,4 +96,61 @@ def load_template(name_or_path: str) -> Template:
         if bad:
             raise LMError(f"'{key}' uses unknown placeholder {{{sorted(bad)[0]}}}; allowed: "
                           f"{', '.join(sorted(allowed)) or 'none'}", where=str(path))
-    return Template(path.stem, data["system"], data["user"], data["feedback"], data.get("history_empty", "none"))
+    scene = data.get("scene", "text")
+    if scene not in SCENE_FORMATS:
+        raise LMError(f"'scene' must be one of {', '.join(SCENE_FORMATS)}, got {scene!r}", where=str(path))
+    return Template(path.stem, data["system"], data["user"], data["feedback"], data.get("history_empty", "none"),
+                    scene)
+
+
+def compact_scene(graph: dict, *, seed: int | None = None) -> str:
+    """A scene-graph dict (``SceneGraph.to_dict()``, or an observation's ``info["graph"]``) as one
+    line per object, then the robot::
+
+        table: brown
+        blue_box: open, on table
+        red_cube_1: in blue_box
+        bbq_sauce_1: brown, on table
+        green_cube_1: held
+        robot: holding green_cube_1
+
+    A line has the id, the category and the colour unless the id already names them (``red_cube_1``
+    is a red cube; ``bbq_sauce_1`` gets ``brown``; a renamed ``red_brick_1`` gets ``cube``), the
+    states, and the object's relations (``on X``, ``in X``; ``part of X`` unless the id starts with
+    X's); fewer tokens than the three-line form with the same facts.  Objects in the graph's order,
+    or shuffled with ``random.Random(seed)``; an object's relations in the graph's edge order.  Read
+    loosely (an observation under noise need not be consistent).
+    """
+    nodes = list(graph.get("nodes") or ())
+    if seed is not None:
+        import random
+
+        random.Random(seed).shuffle(nodes)
+    rel: dict[str, list[str]] = {}
+    for e in graph.get("edges") or ():
+        rel.setdefault(e.get("source"), []).append(f"{_REL.get(e.get('relation'), e.get('relation'))} {e.get('target')}")
+    parent = {p: n.get("id") for n in nodes for p in n.get("parts") or ()}
+    holding = (graph.get("robot") or {}).get("holding")
+    lines = []
+    for n in nodes:
+        nid = str(n.get("id"))
+        words = set(nid.split("_"))
+        bits = []
+        cat = str(n.get("category"))
+        if cat not in words and cat != nid.rstrip("_0123456789"):
+            bits.append(cat)
+        color = (n.get("attributes") or {}).get("color")
+        if isinstance(color, str) and color not in words:
+            bits.append(color)
+        bits += sorted(n.get("states") or ())
+        extra = list(rel.get(nid, ()))
+        if nid in parent and not nid.startswith(parent[nid] + "_"):
+            extra.append(f"part of {parent[nid]}")
+        if nid == holding:
+            extra.append("held")
+        text = " ".join(bits)
+        if extra:
+            text = f"{text}, {', '.join(extra)}" if text else ", ".join(extra)
+        lines.append(f"{nid}: {text}" if text else nid)
+    lines.append(f"robot: holding {holding}" if holding else "robot: empty")
+    return "\n".join(lines)
