@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 SFT_TOML = """
 out = "{out}"
+template = "compact"
 [model]
 source = "scratch"
 [model.scratch]
@@ -75,7 +76,9 @@ def data(tmp_path_factory) -> Path:
     from gsr_sym.data import SetPlan, run
 
     out = tmp_path_factory.mktemp("data") / "set"
-    run(out, SetPlan(samples=960, seed=0, per_scene=240), workers=1, progress=False)  # 4 scenes, ~200 planning rows
+    # the CPU recipe's kind of set: planning only, in the compact prompt; 4 scenes, ~200 rows
+    run(out, SetPlan(samples=320, seed=0, per_scene=80, kinds=("planning",), variants=2, prompt="compact"),
+        workers=1, progress=False)
     return out
 
 
@@ -99,7 +102,7 @@ def test_sft_loss_falls_and_the_checkpoint_is_a_policy(sft):
     assert sum(losses[-5:]) / 5 < 0.6 * sum(losses[:5]) / 5
     summary = json.loads((run / "summary.json").read_text())
     assert 1e5 < summary["params"] < 1e6  # a few hundred thousand parameters
-    assert json.loads((sft / "gsr_policy.json").read_text())["template"] == "engine"
+    assert json.loads((sft / "gsr_policy.json").read_text())["template"] == "compact"
 
     from gsr_sym import bench
     from gsr_sym.bench.runner import run_episode

@@ -74,6 +74,13 @@ def run_sft(cfg: SFTConfig, *, dry_run: bool = False, max_steps: int | None = No
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "config.json", json.dumps(to_dict(cfg) | {"dry_run": dry_run}, indent=1) + "\n")
+    from gsr_sym.policy.errors import LMError
+    from gsr_sym.policy.prompt import load_template
+
+    try:
+        load_template(cfg.template)
+    except LMError as exc:
+        raise TrainError(str(exc), where="template") from None
     rows = load_rows(cfg.data)
     spec = cfg.model
     if dry_run:
@@ -119,7 +126,7 @@ def run_sft(cfg: SFTConfig, *, dry_run: bool = False, max_steps: int | None = No
     final = out / "final"
     trainer.save_model(str(final))
     tok.save_pretrained(str(final))
-    write_policy_file(final, template="engine", stage="sft", params=n_params(trainer.model),
+    write_policy_file(final, template=cfg.template, stage="sft", params=n_params(trainer.model),
                       base=spec.source, lora=cfg.lora is not None)
     summary = {"train_seconds": round(time.perf_counter() - t0, 1), "resumed_from": resume,
                "samples": len(records), "params": n_params(trainer.model), "global_step": result.global_step,
