@@ -1,9 +1,9 @@
 """Import every BDDL file of a folder, plan with Fast Downward and verify: the LIBERO import figure.
 
-    python benchmarks/libero_import.py LIBERO/libero/libero/bddl_files [-o OUT] [--json FILE]
+    python benchmarks/libero_import.py LIBERO/libero/libero/bddl_files [-o OUT] [--json FILE] [--domain gsr]
 
 For each task: does it import, does Fast Downward find a plan, does ``gsr-sym verify`` accept the plan
-file (exit 0), and was the goal weakened (a region or relation the gsr domain cannot say).  A task
+file (exit 0), and was the goal weakened (a region or relation the domain cannot say).  A task
 without a plan is listed with the planner's status and the goal atoms the domain cannot reach.
 """
 
@@ -35,7 +35,7 @@ def _why_unsolvable(problem) -> str:
     return "the goal atoms are reachable one by one, not together"
 
 
-def measure(folder: Path, out: Path) -> list[dict]:
+def measure(folder: Path, out: Path, domain: str = "household") -> list[dict]:
     from gsr_sym.bddl import import_task, read_bddl
     from gsr_sym.cli import main as cli_main
     from gsr_sym.compile import compile_graph
@@ -44,7 +44,7 @@ def measure(folder: Path, out: Path) -> list[dict]:
     from gsr_sym.resources import resolve_domain
     from gsr_sym.scene_graph import from_dict
 
-    bundle = resolve_domain("gsr")
+    bundle = resolve_domain(domain)
     rows = []
     for path in sorted(folder.rglob("*.bddl")):
         row: dict = {"task": f"{path.parent.name}/{path.stem}", "imported": False, "planned": False,
@@ -81,15 +81,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("folder", type=Path)
     ap.add_argument("-o", "--out", type=Path, default=None)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--domain", default="household", help="the domain to import onto (default household)")
     args = ap.parse_args(argv)
     out = args.out or Path(tempfile.mkdtemp(prefix="libero-import-"))
     out.mkdir(parents=True, exist_ok=True)
-    rows = measure(args.folder, out)
+    rows = measure(args.folder, out, args.domain)
     n = len(rows)
     imp, ver = sum(r["imported"] for r in rows), sum(r["verified"] for r in rows)
     exact = sum(r["verified"] and not r["weakened"] for r in rows)
     print(f"{n} tasks: {imp} import, {sum(r['planned'] for r in rows)} plan with Fast Downward, {ver} verify "
-          f"(exit 0); {exact} of those with the goal as written, {ver - exact} with a region goal weakened")
+          f"(exit 0); {exact} of those with the goal as written, {ver - exact} with a goal weakened")
     for r in rows:
         if not r["verified"]:
             print(f"  {r['task']}: {r['reason']}")

@@ -44,6 +44,10 @@ STATE_PREDICATES = {"open": "opened", "closed": "closed", "on": "turned-on", "of
                     "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded"}
 PREDICATE_STATES = {v: k for k, v in STATE_PREDICATES.items()}
 SG_RELATIONS = ("ontop", "inside")
+#: Where an anchored region lies relative to its anchor (node attribute ``side``, household domain).
+REGION_SIDES = ("left_of", "right_of", "in_front_of", "behind", "next_to", "under")
+#: Goal relations that are read through regions (domains with the ``anchored`` predicate).
+GOAL_RELATIONS = {"beside": "beside", "nextto": "beside", "next-to": "beside", "under": "under"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,6 +86,8 @@ class Problem:
             return replace(self, goal_formula=None, goal=None, instruction=instruction)
         renamed = (_rename(goal, self.ids, self.domain) if isinstance(goal, SExpr)
                    else _rename_text(goal, self.ids, self.domain))
+        if "anchored" in self.domain.predicates:
+            renamed = _relations(renamed, [0])
         formula = parse_formula(renamed, self.domain, self.objects)
         return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static, self.init),
                        instruction=instruction if instruction is not None else self.instruction)
@@ -179,6 +185,39 @@ def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None
     return SExpr((head, *args), e.line)
 
 
+def _relations(e: SExpr | str, counter: list[int]) -> SExpr | str:
+    """``(beside a b)`` / ``(nextto a b)`` and ``(under a b)`` in the domain's own words.
+
+    beside: a stands on a region anchored beside b (or b on one anchored beside a), or both stand
+    on one furniture surface (a table, a shelf, one region); under: a stands on a region beneath b.
+    Fresh variables keep the expansion valid under the goal's own quantifiers."""
+    if not isinstance(e, SExpr) or not e.items:
+        return e
+    head = e.items[0]
+    if head in ("and", "or", "not", "imply", "initially"):
+        return SExpr((head, *(_relations(x, counter) for x in e.items[1:])), e.line)
+    if head in ("forall", "exists") and len(e.items) == 3:
+        return SExpr((head, e.items[1], _relations(e.items[2], counter)), e.line)
+    rel = GOAL_RELATIONS.get(head) if isinstance(head, str) else None
+    if rel is None or len(e.items) != 3:
+        return e
+    a, b = e.items[1], e.items[2]
+    counter[0] += 1
+    v = f"?rel{counter[0]}"
+    line = e.line
+
+    def x(*items: SExpr | str) -> SExpr:
+        return SExpr(tuple(items), line)
+
+    def on_region(o: SExpr | str, pred: str, anchor: SExpr | str) -> SExpr:
+        return x("exists", x(v, "-", "region"), x("and", x(pred, v, anchor), x("ontop", o, v)))
+
+    if rel == "under":
+        return on_region(a, "beneath", b)
+    return x("or", on_region(a, "anchored", b), on_region(b, "anchored", a),
+             x("exists", x(v, "-", "furniture"), x("and", x("ontop", a, v), x("ontop", b, v))))
+
+
 def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None) -> SExpr | str:
     from gsr_sym.pddl.sexpr import parse_sexprs
     from gsr_sym.errors import PDDLError
@@ -267,7 +306,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     for e in graph.edges:
         if e.relation == "ontop" and ids[e.target] in contained:
             raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
-                               "the gsr domain does not stack things inside containers", where=f"edge '{e}'")
+                               f"the {domain.name} domain does not stack things inside containers", where=f"edge '{e}'")
     held = ids[graph.holding] if graph.holding else None
     if held is not None:
         if not cats[graph.holding].movable:  # type: ignore[index]
@@ -277,13 +316,16 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     else:
         fluent.add(("handempty",))
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
+    # the affordance predicates this domain declares (gsr has no switchable: its type says it)
+    flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
+    packable = "packable" in domain.predicates
     for n in graph.nodes:
         x, cat = ids[n.id], cats[n.id]
         flags = statics_of.get(cat.name)
         if flags is None:
             flags = statics_of[cat.name] = tuple(
-                [f for f in ("support", "container", "openable") if getattr(cat, f)]
-                + (["packable"] if cat.packable and cat.movable else []))
+                [f for f in flag_preds if getattr(cat, f)]
+                + (["packable"] if packable and cat.packable and cat.movable else []))
         for flag in flags:
             static.add((flag, x))
         if x not in contained:
@@ -324,6 +366,26 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 static.add(("guard", upper, lower))
             if drawers:
                 static.add(("guard", drawers[0], drawers[0]))
+    if "fits" in domain.predicates:  # what goes into what (household): by the categories' sizes
+        movables = [n for n in graph.nodes if cats[n.id].movable]
+        for c in graph.nodes:
+            cc = cats[c.id]
+            if not cc.container:
+                continue
+            for o in movables:
+                if o.id != c.id and cats[o.id].fits_inside(cc):
+                    static.add(("fits", ids[o.id], ids[c.id]))
+    if "anchored" in domain.predicates:  # regions named after an object (household)
+        for n in graph.nodes:
+            anchor, side = n.attributes.get("anchor"), n.attributes.get("side")
+            if anchor is None or cats[n.id].name != "region":
+                continue
+            if not isinstance(anchor, str) or anchor not in ids:
+                raise CompileError(f"anchor '{shown(str(anchor))}' is not a node", where=f"node '{n.id}'")
+            if side not in REGION_SIDES:
+                raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "
+                                   f"{', '.join(REGION_SIDES)}", where=f"node '{n.id}'")
+            static.add(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
     guarded = {a[2] for a in static if a[0] == "guard"}
     for n in graph.nodes:
         x = ids[n.id]
@@ -343,4 +405,4 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     return problem.with_goal(goal, instruction) if goal is not None else problem
 
 
-__all__ = ["Problem", "compile_graph", "STATE_PREDICATES", "PREDICATE_STATES"]
+__all__ = ["GOAL_RELATIONS", "PREDICATE_STATES", "Problem", "REGION_SIDES", "STATE_PREDICATES", "compile_graph"]

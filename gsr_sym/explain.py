@@ -44,7 +44,8 @@ _STATE_SENTENCES = {"opened": "is closed; {verb} needs it open", "closed": "is o
 _AFFORDANCE_SENTENCES = {"support": "nothing can be placed on top of it",
                          "container": "nothing can be placed inside it",
                          "packable": "it does not fit inside a container",
-                         "openable": "it cannot be opened or closed"}
+                         "openable": "it cannot be opened or closed",
+                         "switchable": "it cannot be turned on or off"}
 
 
 def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str, str],
@@ -78,6 +79,12 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         if above:
             return f"{', '.join(above)} {'is' if len(above) == 1 else 'are'} on top of {w(x)}; {verb} needs nothing on it"
         return f"{w(x)} is not clear"
+    if p == "fits":  # household: what goes into what, by size
+        return f"{w(x)} is {a_noun(types.get(x, '?'))}; it does not fit inside {w(args[1])} ({a_noun(types.get(args[1], '?'))})"
+    if p == "ontop" and verb in ("place next to", "place-next-to"):
+        if args[1].startswith("?"):
+            return f"{w(x)} is not standing on anything; place next to needs it on a support"
+        return f"{w(x)} is not on {w(args[1])}; place next to puts things on the support of {w(x)}"
     if p == "ontop" and args[1] == "?s":
         if _held(state) == x:
             return f"{w(x)} is already in the gripper"

@@ -12,6 +12,9 @@ from gsr_sym.errors import TaxonomyError, shown
 from gsr_sym.pddl.domain import Domain
 
 _FLAGS = ("support", "container", "openable", "packable")
+#: Keys a data-driven taxonomy (the household domain's) may add; the gsr taxonomy uses none of them.
+_EXTRA = ("graspable", "switchable", "size", "holds")
+UNLIMITED = "unlimited"
 
 
 @dataclass(frozen=True, slots=True)
@@ -27,11 +30,28 @@ class Category:
     openable: bool
     packable: bool
     switchable: bool
+    #: things it holds on top: None is unlimited (furniture), 1 an item support; 0 when no support
+    capacity: int | None = 0
+    #: how big it is (1 small ... 5 huge); 0 when the taxonomy does not say
+    size: int = 0
+    #: the largest size that fits inside it (containers); 0 when the taxonomy does not say
+    holds: int = 0
 
     @property
     def lidless(self) -> bool:
         """A container without lid or door: always open."""
         return self.container and not self.openable
+
+    def fits_inside(self, container: "Category") -> bool:
+        """Whether a thing of this category can be placed inside ``container``.
+
+        With sizes (the household taxonomy): it is graspable and no bigger than what the container
+        holds.  Without (the gsr taxonomy): it is packable."""
+        if not (self.movable and container.container):
+            return False
+        if container.holds:
+            return 0 < self.size <= container.holds
+        return self.packable
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,17 +88,63 @@ def taxonomy_from_dict(data: dict, domain: Domain, *, source: str = "<string>") 
         where = f"{source}: categories.{name}"
         if not isinstance(entry, dict):
             raise TaxonomyError("must be an object of flags", where=where)
-        unknown = set(entry) - set(_FLAGS)
+        unknown = set(entry) - set(_FLAGS) - set(_EXTRA)
         if unknown:
-            raise TaxonomyError(f"unknown flag(s) {sorted(unknown)}; known: {list(_FLAGS)}", where=where)
+            raise TaxonomyError(f"unknown flag(s) {sorted(unknown)}; known: {list(_FLAGS + _EXTRA)}", where=where)
         if name not in domain.types:
             raise TaxonomyError(f"domain '{domain.name}' has no type '{name}'", where=where)
         anc = domain.ancestors(name)
         kind = next((k for k in _KINDS if k in anc), "physical")
-        flags = {f: bool(entry.get(f, False)) for f in _FLAGS}
-        cats[name] = Category(name=name, type=name, kind=kind, movable="movable" in anc,
-                              switchable="appliance" in anc, **flags)
+        cats[name] = _category(name, entry, kind, anc, where)
     return Taxonomy(cats, tuple(colors), source)
+
+
+def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: str) -> Category:
+    """One entry.  The gsr taxonomy has only the four flags (the rest follows from the type); a
+    household entry says what it affords (graspable, switchable, support capacity, sizes), and
+    the type must agree, since the verifier picks the place action by type."""
+    movable = "movable" in anc
+    furniture = kind == "furniture"
+    for key in ("container", "openable", "packable", "graspable", "switchable"):
+        if key in entry and not isinstance(entry[key], bool):
+            raise TaxonomyError(f"'{key}' must be true or false", where=where)
+    if "graspable" in entry and entry["graspable"] != movable:
+        raise TaxonomyError(f"graspable is {str(entry['graspable']).lower()}, but its type is "
+                            f"{'' if movable else 'not '}under 'movable'", where=where)
+    switchable = entry["switchable"] if "switchable" in entry else "appliance" in anc
+    sup = entry.get("support", False)
+    if isinstance(sup, bool):
+        capacity: int | None = (None if furniture else 1) if sup else 0
+    elif sup == UNLIMITED:
+        capacity = None
+    elif isinstance(sup, int) and sup >= 1:
+        capacity = sup
+    else:
+        raise TaxonomyError(f"'support' is true, false, a capacity (1, 2, …) or '{UNLIMITED}'", where=where)
+    if capacity is None and not furniture:
+        raise TaxonomyError("a support with unlimited room must be a type under 'furniture'", where=where)
+    if capacity is not None and capacity > 1:
+        raise TaxonomyError(f"a support capacity of {capacity}: only 1 and '{UNLIMITED}' are compiled "
+                            "(docs/household.md#capacity)", where=where)
+    if capacity == 1 and furniture:
+        raise TaxonomyError("a type under 'furniture' has unlimited room on top; give support "
+                            f"'{UNLIMITED}' or move the type", where=where)
+    sizes = {}
+    for key in ("size", "holds"):
+        v = entry.get(key, 0)
+        if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 9:
+            raise TaxonomyError(f"'{key}' must be a whole number from 0 to 9", where=where)
+        sizes[key] = v
+    container = bool(entry.get("container", False))
+    if sizes["holds"] and not container:
+        raise TaxonomyError("'holds' is for containers", where=where)
+    if movable and container and sizes["holds"] and sizes["holds"] >= sizes["size"]:
+        # strictly smaller contents: a chain of containers cannot close into a cycle
+        raise TaxonomyError(f"a graspable container holds smaller things: holds {sizes['holds']} must be below "
+                            f"its size {sizes['size']}", where=where)
+    return Category(name=name, type=name, kind=kind, movable=movable, support=capacity != 0, container=container,
+                    openable=bool(entry.get("openable", False)), packable=bool(entry.get("packable", False)),
+                    switchable=switchable, capacity=capacity, **sizes)
 
 
 @functools.lru_cache(maxsize=16)

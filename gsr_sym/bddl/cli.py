@@ -19,10 +19,11 @@ EXIT_OK, EXIT_FAIL, EXIT_INPUT = 0, 1, 2
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gsr-sym import", description="Import BDDL tasks (LIBERO or BEHAVIOR) as a "
                                 "scene graph (NAME.scene.json), a plan file (NAME.plan.json) and an import report "
-                                "(NAME.import.json) over the gsr domain.")
+                                "(NAME.import.json) over the household domain (--domain gsr for GSR-Bench's).")
     p.add_argument("files", nargs="+", metavar="FILE.bddl")
     p.add_argument("-o", "--out", metavar="DIR", help="folder to write into (default: print the report only)")
-    p.add_argument("--domain", default="gsr", help="a domain name or path; its mapping table is <stem>.bddl.json")
+    p.add_argument("--domain", default="household",
+                   help="a domain name or path (default household); its mapping table is <stem>.bddl.json")
     p.add_argument("--plan", action="store_true", help="fill the plan file with a Fast Downward plan")
     p.add_argument("--planner", default="fast-downward", help="planner for --plan (default fast-downward)")
     p.add_argument("--timeout", type=float, default=60.0, help="seconds per plan (default 60)")

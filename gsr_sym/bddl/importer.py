@@ -1,4 +1,4 @@
-"""A BDDL task onto the gsr domain: a scene graph, a goal in PDDL and the instruction, with a report.
+"""A BDDL task onto a domain (household by default, or gsr): a scene graph, a goal in PDDL and the instruction, with a report.
 
 Scene-graph words ↔ BDDL: ``On a b`` / ``ontop a b`` → edge ``a ontop b`` (or ``a inside b`` when b is a
 lidless container that is no support: LIBERO's "cream cheese on the bowl"); ``In`` / ``inside`` →
@@ -29,8 +29,8 @@ _IN = {"in", "inside"}
 _STATE = {"open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
           "turnon": ("on", "turned-on"), "toggled_on": ("on", "turned-on"), "turnoff": ("off", "turned-off")}
 _UNSUPPORTED = {"nextto": "the gsr domain has no next-to relation", "under": "the gsr domain has no under relation",
-                "touching": "the gsr domain has no touching relation",
-                "inroom": "rooms are not part of the gsr scene graph"}
+                "touching": "the domain has no touching relation",
+                "inroom": "rooms are not part of the scene graph"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,6 +108,7 @@ class _Build:
     declared: set[str] = field(default_factory=set)  # every name the file declares
     _seen: set[Dropped] = field(default_factory=set)
     merged: dict[str, list[str]] = field(default_factory=dict)  # node id -> its regions a wildcard made "self"
+    goal_names: set[str] = field(default_factory=set)  # every name the goal mentions (regions get nodes)
 
     def drop(self, what: str, why: str, node: Expr | Sym | None = None) -> None:
         d = Dropped(what, why, self.task.where(node) if node is not None else self.task.source)
@@ -116,7 +117,7 @@ class _Build:
             self.dropped.append(d)
 
 
-def import_task(task: BddlTask, domain: DomainBundle | str = "gsr") -> Imported:
+def import_task(task: BddlTask, domain: DomainBundle | str = "household") -> Imported:
     """Map a parsed BDDL task onto ``domain`` (its taxonomy and the mapping table beside it).
 
     Raises:
@@ -126,6 +127,7 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "gsr") -> Imported:
     bundle = resolve_domain(domain) if isinstance(domain, str) else domain
     b = _Build(task, load_map(bundle))
     b.declared = {d.name for d in task.objects}
+    b.goal_names = _names_in(task.goal) if task.goal is not None else set()
     for d in task.objects:
         _declare(b, d)
     for r in task.regions:
@@ -207,7 +209,10 @@ def _site(b: _Build, r: Region) -> None:
     entry = b.entries[target.node]
     role = entry.site(r.name)
     if role is None:
-        role = "area" if b.table.category(entry.category).kind == "furniture" else "self"
+        furniture = b.table.category(entry.category).kind == "furniture"
+        role = ("region" if "region" in b.table.bundle.taxonomy.categories else "area") if furniture else "self"
+    if role == "region" and r.full_name not in b.goal_names:
+        role = "area"  # only a region the goal names needs a node; the others are where things start
     if r.full_name in b.refs:
         raise BddlError(f"region '{r.full_name}' is also the name of an object", where=where)
     if role == "drawer":
@@ -219,6 +224,17 @@ def _site(b: _Build, r: Region) -> None:
         parts.append(nid)
         parts.sort(key=lambda p: _ORDER.get(p[len(target.node) + 1:], 9))
         b.refs[r.full_name] = _Ref(nid, "drawer", r)
+    elif role in ("region", "compartment"):
+        nid = _node_id(b, r.full_name, r)
+        attrs: dict[str, Any] = {"bddl": f"{r.name} of {r.target}"}
+        if role == "region":
+            attrs.update(_anchor(b, r))
+        b.nodes[nid] = {"id": nid, "category": role, "attributes": attrs, "states": [], "parts": []}
+        if r.ranges:
+            _pose(b, nid, r)
+        b.cats[nid] = role
+        b.nodes[target.node]["parts"].append(nid)
+        b.refs[r.full_name] = _Ref(nid, role, r)
     elif role.startswith("surface:"):
         nid = _node_id(b, r.full_name, r)
         cat = role.split(":", 1)[1]
@@ -254,8 +270,10 @@ def _relation(b: _Build, pred: str, a: _Ref, t: _Ref) -> tuple[str, str, bool]:
         return "ontop", t.node, True
     if t.role == "drawer":
         return "inside", t.node, False
-    if t.role == "surface":
+    if t.role in ("surface", "region"):
         return "ontop", t.node, False
+    if t.role == "compartment":
+        return "inside", t.node, False
     if pred in _ON:
         return ("inside" if cat.container and not cat.support else "ontop"), t.node, False
     return ("ontop" if cat.support and not cat.container else "inside"), t.node, False
@@ -269,7 +287,7 @@ def _init(b: _Build, lit: Expr) -> None:
     args = lit.items[1:]
     if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head not in _STATE:
         inner = args[0].head or ""
-        b.drop(b.task.echo(lit), _UNSUPPORTED.get(inner, f"'{inner}' is not a relation or state the gsr domain has"),
+        b.drop(b.task.echo(lit), _UNSUPPORTED.get(inner, f"'{inner}' is not a relation or state the {_dname(b)} domain has"),
                lit)
         return
     if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _STATE:
@@ -306,7 +324,7 @@ def _init(b: _Build, lit: Expr) -> None:
         cat = b.table.category(b.cats[x.node])
         ok = cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")
         if not ok:
-            b.drop(b.task.echo(lit), f"{x.node} is a {cat.name}, which has no '{state}' state in the gsr domain", lit)
+            b.drop(b.task.echo(lit), f"{x.node} is a {cat.name}, which has no '{state}' state in the {_dname(b)} domain", lit)
             return
         states = b.nodes[x.node]["states"]
         pair = {"open": "closed", "closed": "open", "on": "off", "off": "on"}[state]
@@ -315,8 +333,42 @@ def _init(b: _Build, lit: Expr) -> None:
         if state not in states:
             states.append(state)
         return
-    why = _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the gsr domain has")
+    why = _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the {_dname(b)} domain has")
+    if head in ("nextto", "under"):
+        why = f"{head} in the initial state: the {_dname(b)} domain reads it only as a goal"
     b.drop(b.task.echo(lit), why, lit)
+
+
+_SIDES = {"left": "left_of", "right": "right_of", "front": "in_front_of", "back": "behind", "behind": "behind",
+          "under": "under", "below": "under", "next": "next_to", "side": "next_to"}
+
+
+def _anchor(b: _Build, r: Region) -> dict[str, str]:
+    """``{"side": "left_of", "anchor": "plate_1"}`` for a region named after one object and a side
+    (``plate_left_region``: left of the one plate); nothing when no single object fits the name, or
+    when that object starts in the region itself (LIBERO's ``plate_left_region`` of the left plate)."""
+    words = r.name.removesuffix("_region").split("_")
+    if len(words) < 2 or words[-1] not in _SIDES:
+        return {}
+    prefix = "_".join(words[:-1])
+    found = sorted({n for cat, names in b.by_category.items() if cat == prefix or cat.endswith("_" + prefix)
+                    for n in names if n in b.refs})
+    if len(found) != 1:
+        return {}
+    for lit in b.task.init:
+        if len(lit.items) == 3 and all(isinstance(x, Sym) for x in lit.items[1:]) \
+                and lit.items[1].text == found[0] and lit.items[2].text == r.full_name:  # type: ignore[union-attr]
+            return {}
+    return {"side": _SIDES[words[-1]], "anchor": b.refs[found[0]].node}
+
+
+def _names_in(e: Expr | Sym) -> set[str]:
+    if isinstance(e, Sym):
+        return {e.text}
+    out: set[str] = set()
+    for x in e.items:
+        out |= _names_in(x)
+    return out
 
 
 def _pose(b: _Build, nid: str, r: Region) -> None:
@@ -384,10 +436,33 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
             b.drop(b.task.echo(e), "it names something that was dropped", e)
             return None
         return f"({_STATE[head][1]} {x.node})"
+    if head in ("nextto", "under") and len(names) == 2 and "anchored" in b.table.bundle.domain.predicates:
+        a, t = _ref(b, names[0]), _ref(b, names[1])
+        if a is None or t is None:
+            b.weakened = True
+            b.drop(b.task.echo(e), "it names something that was dropped; the goal no longer asks for it", e)
+            return None
+        # under: beneath without contact, a region under the target to put things on; next to a fixed
+        # thing (a countertop, a sink): a region beside it (next to a movable thing, its own support does)
+        side = "under" if head == "under" else "next_to"
+        if side == "under" or not b.table.category(b.cats[t.node]).movable:
+            rid = f"{t.node}_{side}_region"
+            if rid not in b.nodes:
+                if rid in b.refs or len(rid) > MAX_ID:
+                    raise BddlError(f"cannot name the region {side.replace('_', ' ')} {t.node}", where=b.task.where(e))
+                b.nodes[rid] = {"id": rid, "category": "region", "states": [], "parts": [],
+                                "attributes": {"bddl": f"{side.replace('_', ' ')} {t.node}", "side": side,
+                                               "anchor": t.node}}
+                b.cats[rid] = "region"
+        return f"({'under' if side == 'under' else 'beside'} {a.node} {t.node})"
     b.weakened = True
-    b.drop(b.task.echo(e), _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the gsr domain has")
+    b.drop(b.task.echo(e), _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the {_dname(b)} domain has")
            + "; the goal no longer asks for it", e)
     return None
+
+
+def _dname(b: _Build) -> str:
+    return b.table.bundle.domain.name
 
 
 def _combine(op: str, children: list[Any]) -> Any:

@@ -10,7 +10,7 @@ from gsr_sym.bddl.sexpr import BddlError
 from gsr_sym.resources import DomainBundle
 from gsr_sym.taxonomy import Category
 
-ROLES = ("drawer", "self", "area")
+ROLES = ("drawer", "self", "area", "region", "compartment")
 _SYNSET = re.compile(r"\.n\.\d+$")
 
 
@@ -21,6 +21,7 @@ class Entry:
     category: str
     color: str | None = None
     sites: tuple[tuple[str, str], ...] = ()  # (pattern, role); a role is a ROLES word or "surface:CATEGORY"
+    # region and compartment need a taxonomy with a 'region' / 'compartment' category (household)
 
     def site(self, region: str) -> str | None:
         """The role of ``region`` on a target of this category: exact name, then ``*SUFFIX``, then ``*``."""
@@ -115,6 +116,10 @@ def load_map(bundle: DomainBundle) -> BddlMap:
                 role = f"surface:{role['surface']}"
             elif role not in ROLES:
                 raise BddlError(f"site '{pat}': a role is one of {list(ROLES)} or {{\"surface\": CATEGORY}}",
+                                where=where)
+            need = {"region": "region", "compartment": "compartment"}.get(role)
+            if need is not None and need not in tax:
+                raise BddlError(f"site '{pat}': the role '{role}' needs a '{need}' category in the taxonomy",
                                 where=where)
             sites.append((pat, role))
         entries[key] = Entry(raw["category"], color, tuple(sites))

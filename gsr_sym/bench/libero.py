@@ -44,11 +44,18 @@ class LiberoTask:
         return "libero"
 
     @property
+    def domain(self) -> str:
+        """The domain the task was imported onto (``gsr`` for the bench's policies, see load_tasks)."""
+        return self.imported.domain
+
+    @property
     def level(self) -> str:
         return self.cell.split("-", 1)[1]
 
-    def problem(self, domain: str = "gsr") -> Problem:
-        return compile_graph(self.graph, domain, goal=self.goal, instruction=self.instruction or None, name=self.id)
+    def problem(self, domain: str | None = None) -> Problem:
+        """The task compiled over ``domain`` (default: the one it was imported onto)."""
+        return compile_graph(self.graph, domain or self.imported.domain, goal=self.goal,
+                             instruction=self.instruction or None, name=self.id)
 
 
 def level_of(folder: Path) -> str:
@@ -122,9 +129,9 @@ def summarize(episodes: Sequence[Any], settings: dict[str, Any]) -> dict[str, An
 
 def markdown_table(summary: dict[str, Any]) -> str:
     s = summary["settings"]
-    lines = [f"# LIBERO (symbolic, gsr domain): {s['policy']}", "",
+    lines = [f"# LIBERO (symbolic, {s.get('domain', 'gsr')} domain): {s['policy']}", "",
              f"{s['tasks']} tasks × {s['trials']} trial(s), base seed {s['base_seed']}; "
-             f"{s.get('weakened', 0)} task(s) with a region goal weakened (see the import reports).", "",
+             f"{s.get('weakened', 0)} task(s) with a goal weakened (see the import reports).", "",
              "| level | noise | TP | success | mean steps | episodes |", "|---|---:|---:|---:|---:|---:|"]
     for c in summary["cells"].values():
         lines.append(f"| {c['cell'][7:].upper() if c['cell'][7:] != '90' else '90'} | {c['noise']:g} | {c['tp']:.3f} "
@@ -141,7 +148,8 @@ def run_libero(policy: str, folder: str | Path, *, trials: int = 1, noise: Seque
     todo = list(tasks) if tasks is not None else load_tasks(folder)
     settings = {"policy": policy, "suite": "libero", "folder": str(folder), "trials": trials, "noise": list(noise),
                 "base_seed": base_seed, "tasks": len(todo), "max_steps": max_steps,
-                "weakened": sum(t.weakened for t in todo)}
+                "weakened": sum(t.weakened for t in todo),
+                "domain": ", ".join(sorted({t.imported.domain for t in todo})) or "gsr"}
     episodes = [run_episode(t, k, r, policy, base_seed, max_steps) for r in noise for t in todo for k in range(trials)]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

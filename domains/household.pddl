@@ -1,0 +1,123 @@
+;; Household manipulation domain: the gsr meta-skills over a data-driven taxonomy
+;; (domains/household.taxonomy.json), plus "place next to X".  Typed STRIPS, like gsr.pddl:
+;; no negative preconditions, quantifiers or conditional effects.
+;;
+;; What a thing affords is data of its category, compiled to static facts:
+;;   (support x)        things can be placed on it; the room on top is its type's:
+;;                      a type under furniture has unlimited room (place-on-surface),
+;;                      any other support holds one thing (place-on needs it clear)
+;;   (container x)      things can be placed inside (unlimited number)
+;;   (fits o c)         o is graspable and no bigger than what c holds (sizes in the taxonomy),
+;;                      so a bowl goes into a drawer and a cup into a bowl, never the reverse
+;;   (openable x)       it has a lid or door, or is a drawer
+;;   (switchable x)     it can be turned on and off (a stove, a lamp, a toaster)
+;; Graspable categories are the types under movable: small appliances too.
+;; A stove is a furniture-typed support that is switchable; a microwave is a container, a
+;; support and switchable.  Region nodes (a named area of a support, optionally anchored to an
+;; object) are supports of type region under furniture: "place on REGION" is place-on-surface.
+;; Goals may also say (beside a b) (also nextto) and (under a b): the compiler reads them as
+;; "a on a region anchored beside / under b, or a and b on one furniture surface" and
+;; "a on a region beneath b" (docs/household.md#next-to-and-under).
+;; docs/household.md explains each choice; docs/departures.md lists what stays out.
+(define (domain household)
+  (:requirements :strips :typing)
+  (:types
+    physical color - object
+    furniture fixture movable part - physical
+    item box - movable
+    drawer lid compartment - part
+    ;; categories of domains/household.taxonomy.json
+    table floor counter shelf cabinet desk bed sofa sink stove microwave oven fridge dishwasher region - furniture
+    washer dryer car - fixture
+    cube mug cup book milk popcorn ketchup mustard can bottle fruit plate bowl tray - item
+    mayo bbq_sauce orange_juice yogurt butter cream_cheese tomato_sauce cookies tuna corn - item
+    pan pot cutting_board basket colander vase plant chair bag backpack jar caddy bucket - item
+    toaster kettle blender lamp coffee_machine espresso_machine rice_cooker air_fryer mixer juicer - item
+    food_processor printer alarm_clock laptop radio - item
+    utensil towel pen toy food - item)
+
+  (:predicates
+    (handempty)
+    (holding ?o - movable)
+    (ontop ?o - physical ?s - physical)
+    (inside ?o - physical ?c - physical)
+    (clear ?x - physical)
+    (uncontained ?x - physical)
+    (opened ?x - physical)
+    (closed ?x - physical)
+    (turned-on ?x - physical)
+    (turned-off ?x - physical)
+    (full ?x - physical)
+    (empty ?x - physical)
+    (folded ?x - physical)
+    (unfolded ?x - physical)
+    (support ?x - physical)
+    (container ?x - physical)
+    (openable ?x - physical)
+    (switchable ?x - physical)
+    (fits ?o - movable ?c - physical)
+    (guard ?u - physical ?x - physical)
+    (part-of ?p - part ?w - physical)
+    ;; a region named after an object: beside it (left/right/front/back/next to) or under it;
+    ;; the goal relations (beside a b) and (under a b) are read through these (docs/household.md)
+    (anchored ?r - region ?x - physical)
+    (beneath ?r - region ?x - physical)
+    (has-color ?x - physical ?c - color))
+
+  (:action pick
+    :parameters (?o - movable ?s - physical)
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s))
+    :effect (and (holding ?o) (clear ?s) (not (ontop ?o ?s)) (not (clear ?o)) (not (handempty))))
+
+  (:action pick-out
+    :parameters (?o - movable ?c - physical)
+    :precondition (and (handempty) (clear ?o) (inside ?o ?c) (opened ?c))
+    :effect (and (holding ?o) (uncontained ?o) (not (inside ?o ?c)) (not (clear ?o)) (not (handempty))))
+
+  ;; unlimited room: a table, a shelf, a stove, a region of a table
+  (:action place-on-surface
+    :parameters (?o - movable ?s - furniture)
+    :precondition (and (holding ?o) (support ?s))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o))))
+
+  ;; a support that holds one thing: a plate, a bowl, a book
+  (:action place-on
+    :parameters (?o - movable ?s - physical)
+    :precondition (and (holding ?o) (support ?s) (clear ?s) (uncontained ?s))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
+
+  (:action place-on-box
+    :parameters (?o - movable ?s - box)
+    :precondition (and (holding ?o) (support ?s) (clear ?s) (closed ?s) (uncontained ?s))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
+
+  (:action place-inside
+    :parameters (?o - movable ?c - physical)
+    :precondition (and (holding ?o) (fits ?o ?c) (container ?c) (opened ?c) (clear ?c))
+    :effect (and (inside ?o ?c) (clear ?o) (handempty) (not (holding ?o)) (not (uncontained ?o))))
+
+  ;; next to X: on the furniture X stands on
+  (:action place-next-to
+    :parameters (?o - movable ?x - physical ?s - furniture)
+    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o))))
+
+  (:action open
+    :parameters (?x - physical ?u - physical)
+    :precondition (and (handempty) (openable ?x) (closed ?x) (clear ?x) (guard ?u ?x) (closed ?u))
+    :effect (and (opened ?x) (not (closed ?x))))
+
+  (:action close
+    :parameters (?x - physical)
+    :precondition (and (handempty) (openable ?x) (opened ?x))
+    :effect (and (closed ?x) (not (opened ?x))))
+
+  (:action turn-on
+    :parameters (?a - physical)
+    :precondition (and (handempty) (switchable ?a) (turned-off ?a))
+    :effect (and (turned-on ?a) (not (turned-off ?a))))
+
+  (:action turn-off
+    :parameters (?a - physical)
+    :precondition (and (handempty) (switchable ?a) (turned-on ?a))
+    :effect (and (turned-off ?a) (not (turned-on ?a)))))

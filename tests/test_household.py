@@ -1,0 +1,190 @@
+"""The household domain: affordances as data, regions, next to / under, and the BDDL import onto it."""
+
+import json
+
+import pytest
+
+from gsr_sym import Verifier, compile_graph, scene_graph
+from gsr_sym.bddl import import_task, read_bddl
+from gsr_sym.errors import GoalError, TaxonomyError
+from gsr_sym.planning import solve, to_command
+from gsr_sym.resources import resolve_domain
+from gsr_sym.taxonomy import taxonomy_from_dict
+
+HOUSEHOLD = "problems/bddl/household_kitchen.bddl"
+
+
+def _graph(nodes, edges, holding=None):
+    return scene_graph.from_dict({"nodes": nodes, "edges": edges, "robot": {"holding": holding}})
+
+
+def _kitchen():
+    return _graph([{"id": "table", "category": "table"}, {"id": "cabinet_1", "category": "cabinet",
+                                                          "parts": ["drawer_1"]},
+                   {"id": "drawer_1", "category": "drawer", "states": ["closed"]},
+                   {"id": "bowl_1", "category": "bowl"}, {"id": "bowl_2", "category": "bowl"},
+                   {"id": "plate_1", "category": "plate"}, {"id": "stove_1", "category": "stove"},
+                   {"id": "pot_1", "category": "pot"}, {"id": "toaster_1", "category": "toaster"},
+                   {"id": "can_1", "category": "can"},
+                   {"id": "table_right_of_plate", "category": "region",
+                    "attributes": {"side": "right_of", "anchor": "plate_1"}},
+                   {"id": "table_under_region", "category": "region", "attributes": {"side": "under",
+                                                                                    "anchor": "table"}}],
+                  [["bowl_1", "ontop", "table"], ["bowl_2", "ontop", "table"], ["plate_1", "ontop", "table"],
+                   ["pot_1", "ontop", "table"], ["toaster_1", "ontop", "table"], ["can_1", "inside", "bowl_2"]])
+
+
+def test_the_domain_types_and_the_taxonomy_agree():
+    bundle = resolve_domain("household")
+    tax, dom = bundle.taxonomy, bundle.domain
+    leaves = set(dom.leaf_types) - {"color"}
+    assert leaves == set(tax.categories)                  # every category is a leaf type, and back
+    for c in tax.categories.values():
+        assert c.movable == dom.is_subtype(c.type, "movable")
+        assert (c.capacity is None) == (c.kind == "furniture")   # unlimited room is furniture, and only it
+        if c.kind == "box":
+            assert c.openable and c.container and c.capacity == 1
+    cats = tax.categories
+    assert cats["stove"].switchable and cats["stove"].support and cats["stove"].capacity is None
+    assert cats["toaster"].movable and cats["toaster"].switchable   # small appliances are graspable
+    assert cats["bowl"].container and cats["bowl"].capacity == 1 and cats["plate"].capacity == 1
+    assert cats["bowl"].fits_inside(cats["drawer"]) and cats["can"].fits_inside(cats["bowl"])
+    assert not cats["drawer"].fits_inside(cats["bowl"]) and not cats["bowl"].fits_inside(cats["bowl"])
+    assert cats["bag"].fits_inside(cats["car"])           # containers into containers
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"graspable": True, "support": "unlimited"}, "graspable is true, but its type is not under 'movable'"),
+    ({"support": 1}, "a type under 'furniture' has unlimited room on top"),
+    ({"support": 3}, "a support capacity of 3: only 1 and 'unlimited' are compiled"),
+    ({"support": "lots"}, "'support' is true, false, a capacity"),
+    ({"support": "unlimited", "holds": 2}, "'holds' is for containers"),
+    ({"support": "unlimited", "wheels": 4}, "unknown flag(s) ['wheels']"),
+])
+def test_a_taxonomy_entry_that_does_not_fit_its_type_is_refused(entry, message):
+    bundle = resolve_domain("household")
+    data = json.loads(bundle.path.with_name("household.taxonomy.json").read_text())
+    data["categories"]["table"] = entry
+    with pytest.raises(TaxonomyError, match="categories.table") as exc:
+        taxonomy_from_dict(data, bundle.domain, source="t.json")
+    assert message in str(exc.value)
+
+
+def test_a_graspable_container_holds_only_smaller_things():
+    bundle = resolve_domain("household")
+    data = json.loads(bundle.path.with_name("household.taxonomy.json").read_text())
+    data["categories"]["bowl"]["holds"] = 2
+    with pytest.raises(TaxonomyError, match="holds 2 must be below its size 2"):
+        taxonomy_from_dict(data, bundle.domain)
+
+
+def test_affordances_compile_to_static_facts():
+    p = compile_graph(_kitchen(), "household")
+    s = p.static
+    assert ("fits", "bowl_1", "drawer_1") in s and ("fits", "can_1", "bowl_1") in s
+    assert ("fits", "plate_1", "bowl_1") not in s and ("fits", "bowl_1", "bowl_2") not in s
+    assert {("switchable", "stove_1"), ("switchable", "toaster_1"), ("support", "stove_1")} <= s
+    assert ("anchored", "table_right_of_plate", "plate_1") in s and ("beneath", "table_under_region", "table_obj") in s
+    assert ("turned-off", "stove_1") in p.init and ("turned-off", "toaster_1") in p.init
+
+
+def test_household_plans_the_tasks_gsr_cannot():
+    g = _kitchen()
+    goal = ("(and (inside bowl_1 drawer_1) (closed drawer_1) (ontop pot_1 stove_1) (turned-on stove_1) "
+            "(ontop plate_1 bowl_2) (inside toaster_1 cabinet_1_drawer_missing))")
+    with pytest.raises(GoalError, match="unknown object 'cabinet_1_drawer_missing'"):
+        compile_graph(g, "household", goal=goal)
+    goal = "(and (inside bowl_1 drawer_1) (closed drawer_1) (ontop pot_1 stove_1) (turned-on stove_1) (ontop plate_1 bowl_2))"
+    p = compile_graph(g, "household", goal=goal)
+    res = solve(p, "fast-downward")
+    assert res.solved and Verifier(p).verify([*res.commands, "END"]).success
+    toast = compile_graph(g, "household", goal="(and (ontop toaster_1 stove_1) (turned-on toaster_1))")
+    res = solve(toast, "fast-downward")
+    assert res.solved and Verifier(toast).verify(res.commands).success
+
+
+def test_wrong_plans_get_the_right_kind_and_a_sentence():
+    v = Verifier(compile_graph(_kitchen(), "household"))
+    r = v.verify(["pick bowl_1", "place inside drawer_1"])
+    assert r.steps[1].error.value == "missing_step"
+    assert r.steps[1].message == "drawer_1 is closed; place inside needs it open"
+    r = v.verify(["pick plate_1", "place inside bowl_1"])
+    assert r.steps[1].error.value == "affordance"
+    assert r.steps[1].message == "plate_1 is a plate; it does not fit inside bowl_1 (a bowl)"
+    r = v.verify(["turn on bowl_1"])
+    assert (r.steps[0].error.value, r.steps[0].message) == ("affordance", "bowl_1 is a bowl; it cannot be turned on or off")
+    r = v.verify(["pick pot_1", "place on bowl_2", "pick plate_1", "place on bowl_2"])
+    assert r.steps[1].valid and r.steps[3].error.value == "wrong_order"   # a bowl is a support for one thing
+    r = v.verify(["pick bowl_1", "place on plate_1", "pick pot_1", "place on plate_1"])
+    assert r.steps[3].error.value == "wrong_order" and r.steps[3].message == (
+        "bowl_1 is on top of plate_1; place on needs nothing on it")   # a plate holds one thing
+    r = v.verify(["pick bowl_1", "place on table_left_of_plate"])
+    assert r.steps[1].error.value == "hallucination" and r.steps[1].suggestion is not None
+    r = v.verify(["pick cabinet_1"])
+    assert r.steps[0].error.value == "affordance" and "cabinet_1 is a cabinet" in r.steps[0].message
+
+
+def test_regions_next_to_and_under_are_goal_relations():
+    g = _kitchen()
+    p = compile_graph(g, "household", goal="(beside bowl_1 plate_1)")
+    assert Verifier(p).score(p.init)[1]                  # both on the table: next to each other
+    p = compile_graph(g, "household", goal="(and (beside bowl_1 plate_1) (not (ontop bowl_1 table)))")
+    res = solve(p, "fast-downward")
+    assert res.solved and res.commands == ("pick bowl_1", "place on table_right_of_plate")
+    p = compile_graph(g, "household", goal="(forall (?b - bowl) (under ?b table))")
+    res = solve(p, "fast-downward")
+    assert res.solved and Verifier(p).verify(res.commands).success
+    assert {c for c in res.commands if c.startswith("place")} == {"place on table_under_region"}
+    with pytest.raises(GoalError, match="unknown predicate 'beside'"):
+        compile_graph(scene_graph.load("problems/examples/stack_chairs.scene.json"), "gsr",
+                      goal="(beside yellow_chair blue_chair)")   # gsr keeps its goals: no such relation
+
+
+def test_place_next_to_is_a_meta_skill_of_the_domain():
+    p = compile_graph(_kitchen(), "household")
+    v = Verifier(p)
+    r = v.verify(["pick can_1", "(place-next-to can_1 plate_1 table)"])
+    assert r.valid and r.steps[1].delta.added_edges[0].target == "table"
+    r = v.verify(["pick can_1", "(place-next-to can_1 drawer_1 table)"])
+    assert r.steps[1].error.value == "missing_step"
+    assert r.steps[1].message == "drawer_1 is not on table; place next to puts things on the support of drawer_1"
+    assert to_command(p, "(place-next-to can_1 plate_1 table_obj)") == "(place-next-to can_1 plate_1 table_obj)"
+
+
+def test_the_household_bddl_file_imports_with_its_goal_as_written(tmp_path):
+    im = import_task(read_bddl(HOUSEHOLD))
+    assert im.domain == "household" and not im.weakened and im.dropped == ()
+    nodes = {n["id"]: n for n in im.scene["nodes"]}
+    assert nodes["flat_stove_1"]["category"] == "stove"           # a switchable support, no burner node
+    assert nodes["kitchen_table_plate_right_region"]["attributes"] == {
+        "bddl": "plate_right_region of kitchen_table", "side": "right_of", "anchor": "plate_1"}
+    assert nodes["desk_caddy_1_front_contain_region"]["category"] == "compartment"
+    assert "desk_caddy_1_front_contain_region" in nodes["desk_caddy_1"]["parts"]
+    assert "kitchen_table_plate_init_region" not in nodes          # a region the goal does not name: the table
+    p = compile_graph(scene_graph.from_dict(im.scene), "household", goal=im.goal)
+    res = solve(p, "fast-downward")
+    assert res.solved and Verifier(p).verify([*res.commands, "END"]).success
+    step = Verifier(p).verify(["pick akita_black_bowl_1", "place inside wooden_cabinet_1_top_region"]).steps[1]
+    assert step.error.value == "missing_step"
+    assert step.message == "wooden_cabinet_1_top_region is closed; place inside needs it open"
+    step = Verifier(p).verify(["pick akita_black_bowl_1", "place on kitchen_table_plate_left_region"]).steps[1]
+    assert step.error.value == "hallucination" and step.suggestion
+
+
+def test_behavior_next_to_and_under_become_regions():
+    im = import_task(read_bddl("problems/bddl/behavior_style.bddl"))
+    assert "(beside basket_n_01_1 countertop_n_01_1)" in im.goal
+    nodes = {n["id"]: n for n in im.scene["nodes"]}
+    assert nodes["countertop_n_01_1_next_to_region"]["attributes"]["side"] == "next_to"
+    assert not any("next-to" in d.why for d in im.dropped)
+    p = compile_graph(scene_graph.from_dict(im.scene), "household", goal=im.goal)
+    res = solve(p, "fast-downward")
+    assert res.solved and Verifier(p).verify(res.commands).success
+
+
+def test_the_gsr_domain_is_untouched_by_the_household_data():
+    tax = resolve_domain("gsr").taxonomy.categories
+    assert tax["bowl"].container and not tax["bowl"].support and not tax["bowl"].packable
+    assert tax["table"].capacity is None and tax["plate"].capacity == 1 and tax["oven"].switchable
+    p = compile_graph(scene_graph.load("problems/examples/closed_box.scene.json"), "gsr")
+    assert not any(a[0] in ("fits", "switchable", "anchored") for a in p.init)
