@@ -188,3 +188,31 @@ def test_the_gsr_domain_is_untouched_by_the_household_data():
     assert tax["table"].capacity is None and tax["plate"].capacity == 1 and tax["oven"].switchable
     p = compile_graph(scene_graph.load("problems/examples/closed_box.scene.json"), "gsr")
     assert not any(a[0] in ("fits", "switchable", "anchored") for a in p.init)
+
+
+def test_under_and_next_to_in_the_initial_state_place_what_nothing_else_places():
+    text = ("(define (problem t) (:domain igibson)\n (:objects table.n.02_1 - table.n.02\n notebook.n.01_1 - notebook.n.01\n"
+            " floor.n.01_1 - floor.n.01\n mug.n.04_1 - mug.n.04\n cup.n.01_1 - cup.n.01)\n"
+            " (:init (under notebook.n.01_1 table.n.02_1) (onfloor mug.n.04_1 floor.n.01_1) (under mug.n.04_1 table.n.02_1)"
+            " (nextto cup.n.01_1 mug.n.04_1))\n"
+            " (:goal (and (ontop ?notebook.n.01_1 ?table.n.02_1) (under ?cup.n.01_1 ?table.n.02_1))))")
+    from gsr_sym.bddl import parse_bddl
+
+    im = import_task(parse_bddl(text, source="t.bddl"))
+    edges = {e[0]: (e[1], e[2]) for e in im.scene["edges"]}
+    assert edges["notebook_n_01_1"] == ("ontop", "table_n_02_1_under_region")
+    assert edges["mug_n_04_1"] == ("ontop", "floor_n_01_1")       # where it stands wins over under
+    assert edges["cup_n_01_1"] == ("ontop", "floor_n_01_1")       # next to the mug: on the mug's support
+    p = compile_graph(scene_graph.from_dict(im.scene), "household", goal=im.goal)
+    res = solve(p, "fast-downward")
+    assert res.solved and Verifier(p).verify(res.commands).success
+
+
+def test_an_anchor_must_be_a_node_and_a_side_one_of_the_known():
+    from gsr_sym.errors import CompileError
+
+    for attrs, msg in (({"anchor": "nope", "side": "left_of"}, "anchor 'nope' is not a node"),
+                       ({"anchor": "table", "side": "above"}, "side 'above' of an anchored region is one of")):
+        g = _graph([{"id": "table", "category": "table"}, {"id": "r", "category": "region", "attributes": attrs}], [])
+        with pytest.raises(CompileError, match=msg):
+            compile_graph(g, "household")

@@ -132,8 +132,15 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household") -> Imp
         _declare(b, d)
     for r in task.regions:
         _site(b, r)
+    relative = "anchored" in bundle.domain.predicates
+    later = []
     for lit in task.init:
-        _init(b, lit)
+        if relative and (lit.head or "") in ("under", "nextto"):
+            later.append(lit)  # after every On/In: they place only what nothing else places
+        else:
+            _init(b, lit)
+    for lit in later:
+        _init_relative(b, lit)
     goal = "(and)"
     if task.goal is not None:
         g = _goal(b, task.goal, {}, 0)
@@ -334,8 +341,6 @@ def _init(b: _Build, lit: Expr) -> None:
             states.append(state)
         return
     why = _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the {_dname(b)} domain has")
-    if head in ("nextto", "under"):
-        why = f"{head} in the initial state: the {_dname(b)} domain reads it only as a goal"
     b.drop(b.task.echo(lit), why, lit)
 
 
@@ -369,6 +374,35 @@ def _names_in(e: Expr | Sym) -> set[str]:
     for x in e.items:
         out |= _names_in(x)
     return out
+
+
+def _init_relative(b: _Build, lit: Expr) -> None:
+    """``under a b`` / ``nextto a b`` in the initial state (household): an object nothing else places
+    stands on the region under b, or next to b (on b's support, or a region beside a fixed b)."""
+    args = lit.items[1:]
+    a = _ref(b, args[0]) if len(args) == 2 else None
+    t = _ref(b, args[1]) if len(args) == 2 else None
+    if a is None or t is None or a.role != "object" or a.node in b.fixtures:
+        b.drop(b.task.echo(lit), "it names something that was dropped or is not an object", lit)
+        return
+    if a.node in b.edges:
+        return  # placed already (BEHAVIOR also says where it stands): the relation adds nothing to say
+    if lit.head == "nextto" and t.node in b.edges and b.edges[t.node][0] == "ontop":
+        b.edges[a.node] = ("ontop", b.edges[t.node][1])
+        return
+    b.edges[a.node] = ("ontop", _relative_region(b, t.node, "under" if lit.head == "under" else "next_to", lit))
+
+
+def _relative_region(b: _Build, node: str, side: str, where: Expr) -> str:
+    """The region ``<node>_<side>_region`` (made on first use): a support beside or under ``node``."""
+    rid = f"{node}_{side}_region"
+    if rid not in b.nodes:
+        if rid in b.refs or len(rid) > MAX_ID:
+            raise BddlError(f"cannot name the region {side.replace('_', ' ')} {node}", where=b.task.where(where))
+        b.nodes[rid] = {"id": rid, "category": "region", "states": [], "parts": [],
+                        "attributes": {"bddl": f"{side.replace('_', ' ')} {node}", "side": side, "anchor": node}}
+        b.cats[rid] = "region"
+    return rid
 
 
 def _pose(b: _Build, nid: str, r: Region) -> None:
@@ -446,14 +480,7 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
         # thing (a countertop, a sink): a region beside it (next to a movable thing, its own support does)
         side = "under" if head == "under" else "next_to"
         if side == "under" or not b.table.category(b.cats[t.node]).movable:
-            rid = f"{t.node}_{side}_region"
-            if rid not in b.nodes:
-                if rid in b.refs or len(rid) > MAX_ID:
-                    raise BddlError(f"cannot name the region {side.replace('_', ' ')} {t.node}", where=b.task.where(e))
-                b.nodes[rid] = {"id": rid, "category": "region", "states": [], "parts": [],
-                                "attributes": {"bddl": f"{side.replace('_', ' ')} {t.node}", "side": side,
-                                               "anchor": t.node}}
-                b.cats[rid] = "region"
+            _relative_region(b, t.node, side, e)
         return f"({'under' if side == 'under' else 'beside'} {a.node} {t.node})"
     b.weakened = True
     b.drop(b.task.echo(e), _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the {_dname(b)} domain has")
