@@ -313,7 +313,7 @@ def _drive(problem: Problem, dom: str, prob: str, args: tuple[str, ...], timeout
         else:
             cmd += [*args, d, p]
         try:
-            proc = subprocess.run(cmd, cwd=scratch, capture_output=True, text=True, timeout=timeout)
+            proc = _run_group(cmd, scratch, timeout)
         except subprocess.TimeoutExpired:
             return PlanResult(planner, "timeout", (), (), time.perf_counter() - t0, goal_route=route)
         seconds = time.perf_counter() - t0
@@ -331,6 +331,32 @@ def _drive(problem: Problem, dom: str, prob: str, args: tuple[str, ...], timeout
     acts = [a for a in acts if not a[1:].startswith("reach-goal-")]
     return PlanResult(planner, "solved", tuple(acts), tuple(to_command(problem, a) for a in acts), seconds,
                       goal_route=route)
+
+
+def _run_group(cmd: list[str], cwd: str, timeout: float | None):
+    """``subprocess.run`` in a session of its own: on a time-out the whole group is killed, since the
+    driver's search process (``downward``) would otherwise outlive the driver and keep a core busy."""
+    import signal
+    import subprocess
+
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        proc.communicate()
+        raise
+    except BaseException:  # interrupted: take the search down with it
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+        raise
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
 __all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "solve", "solve_with_driver", "strips_task",

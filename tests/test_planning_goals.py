@@ -78,3 +78,40 @@ def test_a_contradictory_native_goal_is_unsolvable():
     p = compile_graph(load_example("drawer_blocking").graph, goal="(and (holding milk_1) (not (holding milk_1)))")
     r = solve(p, "fast-downward")
     assert r.goal_route == "native" and r.status == "unsolvable"
+
+
+def test_a_timed_out_search_does_not_outlive_the_driver(monkeypatch):
+    import os
+    import subprocess
+    import sys
+
+    from gsr_sym import planning
+
+    seen = {}
+    real = subprocess.Popen
+
+    def popen(cmd, **kw):  # a "driver" whose child sleeps on, as downward's search does
+        proc = real([sys.executable, "-c", "import subprocess, sys, time; "
+                     "c = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)']); "
+                     "print(c.pid, flush=True); time.sleep(60)"], **kw)
+        seen["proc"] = proc
+        return proc
+
+    monkeypatch.setattr(subprocess, "Popen", popen)
+    with pytest.raises(subprocess.TimeoutExpired):
+        planning._run_group(["ignored"], ".", 1.0)
+    proc = seen["proc"]
+    assert proc.poll() is not None                      # the driver is gone …
+    import time
+
+    time.sleep(0.2)
+    running = []                                        # … and so is its whole group (zombies aside)
+    for stat in os.listdir("/proc"):
+        if stat.isdigit():
+            try:
+                fields = open(f"/proc/{stat}/stat").read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[2]) == proc.pid and fields[0] != "Z":
+                running.append(stat)
+    assert running == []

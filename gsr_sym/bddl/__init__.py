@@ -1,7 +1,8 @@
 """BDDL (LIBERO's and BEHAVIOR's task language) to gsr-sym scene graphs and plan files.
 
-``read_bddl(path)`` parses a file (:mod:`gsr_sym.bddl.reader`), ``import_task(task)`` maps it onto the
-gsr domain through the table ``domains/gsr.bddl.json`` (:mod:`gsr_sym.bddl.importer`), and
+``read_bddl(path)`` parses a file (:mod:`gsr_sym.bddl.reader`), ``import_task(task, domain="household")``
+maps it onto a domain through the table beside it (``domains/household.bddl.json``, or
+``domains/gsr.bddl.json`` for ``"gsr"``; :mod:`gsr_sym.bddl.importer`), and
 ``gsr-sym import FILE.bddl`` writes the scene graph, the plan file and the import report
 (:mod:`gsr_sym.bddl.cli`).
 """

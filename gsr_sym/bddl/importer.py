@@ -5,7 +5,10 @@ lidless container that is no support: LIBERO's "cream cheese on the bowl"); ``In
 ``inside`` (``ontop`` when the target is a support only); ``Open``/``Close``/``open`` → states
 ``open``/``closed`` (goal ``(opened x)``/``(closed x)``); ``Turnon``/``Turnoff``/``toggled_on`` →
 ``on``/``off`` (goal ``(turned-on x)``). A region is resolved through the mapping table's site roles
-(:mod:`gsr_sym.bddl.mapping`). What the domain cannot say is dropped and listed, never guessed.
+(:mod:`gsr_sym.bddl.mapping`): on the household domain a region the goal names becomes a ``region``
+node (anchored to an object when its name says so), a caddy's compartment a ``compartment`` node, and
+``nextto``/``under`` the goal relations ``beside``/``under``. What the domain cannot say is dropped and
+listed, never guessed.
 """
 
 from __future__ import annotations
@@ -457,10 +460,10 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
         if t.role == "self" and t.region is not None and len(b.merged.get(t.node, ())) > 1:
             b.weakened = True
             b.drop(b.task.echo(e), f"'{t.region.name}' is one of {len(b.merged[t.node])} compartments of {t.node}; "
-                   f"the gsr domain has none, so the goal asks only for ({rel} {a.node} {tgt})", e)
+                   f"the {_dname(b)} domain has none, so the goal asks only for ({rel} {a.node} {tgt})", e)
         elif weak:
             b.weakened = True
-            b.drop(b.task.echo(e), f"region '{t.region.full_name if t.region else tgt}': the gsr domain has no "
+            b.drop(b.task.echo(e), f"region '{t.region.full_name if t.region else tgt}': the {_dname(b)} domain has no "
                    f"regions, so the goal asks only for ({rel} {a.node} {tgt})", e)
         return f"({rel} {a.node} {tgt})"
     if head in _STATE and len(names) == 1:
