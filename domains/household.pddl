@@ -9,6 +9,9 @@
 ;;   (container x)      things can be placed inside (unlimited number)
 ;;   (fits o c)         o is graspable and no bigger than what c holds (sizes in the taxonomy),
 ;;                      so a bowl goes into a drawer and a cup into a bowl, never the reverse
+;;   (bears s o)        o is no bigger than the one-thing support s; what an object carries
+;;                      (inside it, or on what is inside) is smaller than it, so nothing is
+;;                      ever placed onto something it carries
 ;;   (openable x)       it has a lid or door, or is a drawer
 ;;   (switchable x)     it can be turned on and off (a stove, a lamp, a toaster)
 ;; Graspable categories are the types under movable: small appliances too.
@@ -56,6 +59,7 @@
     (openable ?x - physical)
     (switchable ?x - physical)
     (fits ?o - movable ?c - physical)
+    (bears ?s - physical ?o - movable)
     (guard ?u - physical ?x - physical)
     (part-of ?p - part ?w - physical)
     ;; a region named after an object: beside it (left/right/front/back/next to) or under it;
@@ -80,15 +84,17 @@
     :precondition (and (holding ?o) (support ?s))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o))))
 
-  ;; a support that holds one thing: a plate, a bowl, a book
+  ;; a support that holds one thing: a plate, a bowl, a book; it bears things no bigger than
+  ;; itself, so a stack may stand inside a container (a tray of food in the fridge) and still
+  ;; nothing is put onto what it carries
   (:action place-on
     :parameters (?o - movable ?s - physical)
-    :precondition (and (holding ?o) (support ?s) (clear ?s) (uncontained ?s))
+    :precondition (and (holding ?o) (support ?s) (clear ?s) (bears ?s ?o))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
 
   (:action place-on-box
     :parameters (?o - movable ?s - box)
-    :precondition (and (holding ?o) (support ?s) (clear ?s) (closed ?s) (uncontained ?s))
+    :precondition (and (holding ?o) (support ?s) (clear ?s) (closed ?s) (bears ?s ?o))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
 
   (:action place-inside

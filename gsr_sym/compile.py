@@ -303,8 +303,11 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         else:
             on_top.add(t)
         fluent.add((e.relation, s, t))
+    # a domain whose place-on needs (uncontained s) keeps stacks out of containers (gsr; household uses bears)
+    stacks_inside = "place-on" in domain.schemas and not any(a[0] == "uncontained"
+                                                             for a in domain.schemas["place-on"].pre)
     for e in graph.edges:
-        if e.relation == "ontop" and ids[e.target] in contained:
+        if e.relation == "ontop" and ids[e.target] in contained and not stacks_inside:
             raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
                                f"the {domain.name} domain does not stack things inside containers", where=f"edge '{e}'")
     held = ids[graph.holding] if graph.holding else None
@@ -375,6 +378,15 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             for o in movables:
                 if o.id != c.id and cats[o.id].fits_inside(cc):
                     static.add(("fits", ids[o.id], ids[c.id]))
+    if "bears" in domain.predicates:  # what a one-thing support takes on top (household): by size
+        movables = [n for n in graph.nodes if cats[n.id].movable]
+        for sup in graph.nodes:
+            cs = cats[sup.id]
+            if not cs.support or cs.kind == "furniture":
+                continue
+            for o in movables:
+                if o.id != sup.id and cs.bears(cats[o.id]):
+                    static.add(("bears", ids[sup.id], ids[o.id]))
     if "anchored" in domain.predicates:  # regions named after an object (household)
         for n in graph.nodes:
             anchor, side = n.attributes.get("anchor"), n.attributes.get("side")

@@ -79,6 +79,9 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         if above:
             return f"{', '.join(above)} {'is' if len(above) == 1 else 'are'} on top of {w(x)}; {verb} needs nothing on it"
         return f"{w(x)} is not clear"
+    if p == "bears":  # household: a one-thing support takes nothing bigger than itself
+        return (f"{w(args[1])} is {a_noun(types.get(args[1], '?'))}, too big to stand on {w(x)} "
+                f"({a_noun(types.get(x, '?'))})")
     if p == "fits":  # household: what goes into what, by size
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; it does not fit inside {w(args[1])} ({a_noun(types.get(args[1], '?'))})"
     if p == "ontop" and verb in ("place next to", "place-next-to"):

@@ -53,6 +53,11 @@ class Category:
             return 0 < self.size <= container.holds
         return self.packable
 
+    def bears(self, other: "Category") -> bool:
+        """Whether this one-thing support takes ``other`` on top (household): it is no bigger.
+        A support without a size (a fixture) takes anything graspable."""
+        return self.support and other.movable and (not self.size or other.size <= self.size)
+
 
 @dataclass(frozen=True, eq=False)
 class Taxonomy:

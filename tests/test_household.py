@@ -216,3 +216,24 @@ def test_an_anchor_must_be_a_node_and_a_side_one_of_the_known():
         g = _graph([{"id": "table", "category": "table"}, {"id": "r", "category": "region", "attributes": attrs}], [])
         with pytest.raises(CompileError, match=msg):
             compile_graph(g, "household")
+
+
+def test_stacks_stand_inside_containers_but_nothing_goes_onto_what_it_carries():
+    g = _graph([{"id": "table", "category": "table"}, {"id": "fridge_1", "category": "fridge", "states": ["open"]},
+                {"id": "tray_1", "category": "tray"}, {"id": "food_1", "category": "food"},
+                {"id": "bowl_1", "category": "bowl"}, {"id": "cube_1", "category": "cube"},
+                {"id": "book_1", "category": "book"}],
+               [["tray_1", "inside", "fridge_1"], ["food_1", "ontop", "table"], ["bowl_1", "ontop", "table"],
+                ["cube_1", "inside", "bowl_1"], ["book_1", "ontop", "table"]])
+    p = compile_graph(g, "household", goal="(and (ontop food_1 tray_1) (inside tray_1 fridge_1))")
+    v = Verifier(p)
+    assert v.verify(["pick food_1", "place on tray_1"]).success        # a tray of food in the fridge
+    r = v.verify(["pick bowl_1", "place on cube_1"])                     # the cube is inside the bowl
+    assert r.steps[1].error.value == "affordance"
+    assert r.steps[1].message == "bowl_1 is a bowl, too big to stand on cube_1 (a cube)"
+    r = v.verify(["pick food_1", "place on tray_1", "pick tray_1"])
+    assert r.steps[2].error.value == "wrong_order"                      # take the food off first (it was clear)
+    stacked = _graph([{"id": "table", "category": "table"}, {"id": "fridge_1", "category": "fridge"},
+                      {"id": "tray_1", "category": "tray"}, {"id": "food_1", "category": "food"}],
+                     [["tray_1", "inside", "fridge_1"], ["food_1", "ontop", "tray_1"]])
+    assert ("ontop", "food_1", "tray_1") in compile_graph(stacked, "household").init
