@@ -216,11 +216,11 @@ def test_compact_template_renders_the_observed_graph_as_the_data_engine_does(tmp
     env = bench.make("sas-simple-00")
     obs, info = env.reset(seed=0)
     text = t.scene_text(obs, info)
-    assert "red_box: closed, on table" in text.splitlines() and "yogurt_1: white, in yellow_box" in text and text.endswith("robot: empty")
+    assert "closed, on table: red_box" in text.splitlines() and "white, in yellow_box: yogurt_1" in text and text.endswith("robot: empty")
     env.step("open yellow_box")
     obs, _, _, _, info = env.step("pick yogurt_1")
     text = t.scene_text(obs, info)
-    assert "yogurt_1: white, held" in text.splitlines() and text.endswith("robot: holding yogurt_1")
+    assert "white, held: yogurt_1" in text.splitlines() and text.endswith("robot: holding yogurt_1")
     with pytest.raises(LMError, match="needs the observed scene graph"):
         t.scene_text(obs, None)
     # the data engine's compact planning samples are this template's messages of their own scene

@@ -105,21 +105,23 @@ def load_template(name_or_path: str) -> Template:
 
 def compact_scene(graph: dict, *, seed: int | None = None) -> str:
     """A scene-graph dict (``SceneGraph.to_dict()``, or an observation's ``info["graph"]``) as one
-    line per object, then the robot::
+    line per object, what is known about it first and its id last, then the robot::
 
-        table: brown
-        blue_box: open, on table
-        red_cube_1: in blue_box
-        bbq_sauce_1: brown, on table
-        green_cube_1: held
+        brown: table
+        open, on table: blue_box
+        in blue_box: red_cube_1
+        brown, on table: bbq_sauce_1
+        held: green_cube_1
         robot: holding green_cube_1
 
-    A line has the id, the category and the colour unless the id already names them (``red_cube_1``
-    is a red cube; ``bbq_sauce_1`` gets ``brown``; a renamed ``red_brick_1`` gets ``cube``), the
-    states, and the object's relations (``on X``, ``in X``; ``part of X`` unless the id starts with
-    X's); fewer tokens than the three-line form with the same facts.  Objects in the graph's order,
-    or shuffled with ``random.Random(seed)``; an object's relations in the graph's edge order.  Read
-    loosely (an observation under noise need not be consistent).
+    The description holds the category and the colour unless the id already names them
+    (``red_cube_1`` is a red cube; ``bbq_sauce_1`` gets ``brown``; a renamed ``red_brick_1`` gets
+    ``cube``), the states and the object's relations (``on X``, ``in X``; ``part of X`` unless the
+    id starts with X's).  It comes before the id because a causal model reads left to right: the
+    id's tokens then carry the object's state, which is what choosing among ids needs (with the id
+    first, the trained model kept picking the cube it had just placed).  Objects in the graph's
+    order, or shuffled with ``random.Random(seed)``; an object's relations in the graph's edge
+    order.  Read loosely (an observation under noise need not be consistent).
     """
     nodes = list(graph.get("nodes") or ())
     if seed is not None:
@@ -148,9 +150,9 @@ def compact_scene(graph: dict, *, seed: int | None = None) -> str:
             extra.append(f"part of {parent[nid]}")
         if nid == holding:
             extra.append("held")
-        text = " ".join(bits)
+        desc = " ".join(bits)
         if extra:
-            text = f"{text}, {', '.join(extra)}" if text else ", ".join(extra)
-        lines.append(f"{nid}: {text}" if text else nid)
+            desc = f"{desc}, {', '.join(extra)}" if desc else ", ".join(extra)
+        lines.append(f"{desc}: {nid}" if desc else nid)
     lines.append(f"robot: holding {holding}" if holding else "robot: empty")
     return "\n".join(lines)
