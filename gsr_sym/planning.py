@@ -214,7 +214,15 @@ def to_command(problem: Problem, action: str) -> str:
         return f"{name} {ids[0]}"
     if name in ("turn-on", "turn-off"):
         return f"{name.replace('-', ' ')} {ids[0]}"
-    return action
+    if name == "place-next-to" and "place_next_to" in _verb_text():  # once the action language reads it
+        return f"place next to {ids[1]}"
+    return action  # the verifier reads a ground PDDL action as it is
+
+
+def _verb_text() -> dict[str, str]:
+    from gsr_sym.actions import VERB_TEXT
+
+    return VERB_TEXT
 
 
 def _environment():
