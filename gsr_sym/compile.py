@@ -87,7 +87,8 @@ class Problem:
         renamed = (_rename(goal, self.ids, self.domain) if isinstance(goal, SExpr)
                    else _rename_text(goal, self.ids, self.domain))
         if "anchored" in self.domain.predicates:
-            renamed = _relations(renamed, [0])
+            under = {a[2] for a in self.static if a[0] == "beneath"}
+            renamed = _relations(renamed, [0], under, self.names)
         formula = parse_formula(renamed, self.domain, self.objects)
         return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static, self.init),
                        instruction=instruction if instruction is not None else self.instruction)
@@ -185,7 +186,8 @@ def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None
     return SExpr((head, *args), e.line)
 
 
-def _relations(e: SExpr | str, counter: list[int]) -> SExpr | str:
+def _relations(e: SExpr | str, counter: list[int], under: set[str] = frozenset(),  # type: ignore[assignment]
+               names: Mapping[str, str] | None = None) -> SExpr | str:
     """``(beside a b)`` / ``(nextto a b)`` and ``(under a b)`` in the domain's own words.
 
     beside: a stands on a region anchored beside b (or b on one anchored beside a), or both stand
@@ -195,9 +197,9 @@ def _relations(e: SExpr | str, counter: list[int]) -> SExpr | str:
         return e
     head = e.items[0]
     if head in ("and", "or", "not", "imply", "initially"):
-        return SExpr((head, *(_relations(x, counter) for x in e.items[1:])), e.line)
+        return SExpr((head, *(_relations(x, counter, under, names) for x in e.items[1:])), e.line)
     if head in ("forall", "exists") and len(e.items) == 3:
-        return SExpr((head, e.items[1], _relations(e.items[2], counter)), e.line)
+        return SExpr((head, e.items[1], _relations(e.items[2], counter, under, names)), e.line)
     rel = GOAL_RELATIONS.get(head) if isinstance(head, str) else None
     if rel is None or len(e.items) != 3:
         return e
@@ -213,6 +215,10 @@ def _relations(e: SExpr | str, counter: list[int]) -> SExpr | str:
         return x("exists", x(v, "-", "region"), x("and", x(pred, v, anchor), x("ontop", o, v)))
 
     if rel == "under":
+        if isinstance(b, str) and not b.startswith("?") and names is not None and b in names and b not in under:
+            who = names[b]
+            raise GoalError(f"(under … {who}): no region lies under {who}; add a region node with attributes "
+                            f"side 'under' and anchor '{who}'", where="goal")
         return on_region(a, "beneath", b)
     return x("or", on_region(a, "anchored", b), on_region(b, "anchored", a),
              x("exists", x(v, "-", "furniture"), x("and", x("ontop", a, v), x("ontop", b, v))))

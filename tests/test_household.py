@@ -135,6 +135,8 @@ def test_regions_next_to_and_under_are_goal_relations():
     res = solve(p, "fast-downward")
     assert res.solved and Verifier(p).verify(res.commands).success
     assert {c for c in res.commands if c.startswith("place")} == {"place on table_under_region"}
+    with pytest.raises(GoalError, match="no region lies under plate_1; add a region node with attributes side"):
+        compile_graph(g, "household", goal="(under bowl_1 plate_1)")
     with pytest.raises(GoalError, match="unknown predicate 'beside'"):
         compile_graph(scene_graph.load("problems/examples/stack_chairs.scene.json"), "gsr",
                       goal="(beside yellow_chair blue_chair)")   # gsr keeps its goals: no such relation
