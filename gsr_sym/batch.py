@@ -174,11 +174,11 @@ def _dump(x: Any) -> str:
 
 class ReportWriter:
     """Writes outcomes as compact JSON lines, byte for byte what :func:`dumps_line` of
-    :func:`outcome_dict` gives, but fast: the JSON of a step (all but its index and progress) and
-    of a final scene graph is memoised, since the plans of one task repeat both."""
+    :func:`outcome_dict` gives, but fast: steps are formatted directly, with the JSON of each ΔSG
+    and of each final scene graph memoised, since the plans of one task repeat both."""
 
     def __init__(self, limit: int = 1 << 14, graphs: int = 512) -> None:
-        self._steps: dict[tuple, str] = {}
+        self._deltas: dict[int, tuple] = {}
         self._graphs: dict[tuple, tuple] = {}
         self._limit = limit
         self._graph_limit = graphs
@@ -201,15 +201,25 @@ class ReportWriter:
                 f'"final_scene_graph":{self._graph(r)}' + "}\n")
 
     def _step(self, s) -> str:
-        body_key = s[1:10] + (s[12],)
-        body = self._steps.get(body_key)
-        if body is None:
-            d = s.to_dict()
-            del d["index"], d["progress"], d["satisfied"]
-            body = _dump(d)[1:-1]
-            if len(self._steps) < self._limit:
-                self._steps[body_key] = body
-        return f'{{"index":{s.index},{body},"progress":{_dump(s.progress)},"satisfied":{_b(s.satisfied)}}}'
+        """One step's JSON (the keys in ``StepReport.to_dict``'s order).  Its ΔSG's JSON is
+        memoised by identity: the verifier reuses one ΔSG object per ground action."""
+        delta = s.delta
+        hit = self._deltas.get(id(delta))
+        if hit is None or hit[0] is not delta:
+            hit = (delta, _encode(delta.to_dict()))
+            if len(self._deltas) < self._limit:
+                self._deltas[id(delta)] = hit
+        err, t, cmd, act, sug, prog = s.error, s.text, s.command, s.action, s.suggestion, s.progress
+        unmet = _encode([{"atom": u.atom, "sentence": u.sentence, "kind": u.kind.value} for u in s.unmet]) \
+            if s.unmet else "[]"
+        js = _string  # the C encoder json.dumps uses for text; _dump for anything else
+        return (f'{{"index":{s.index},"text":{js(t) if type(t) is str else _dump(t)},'
+                f'"command":{"null" if cmd is None else js(cmd)},"action":{"null" if act is None else js(act)},'
+                f'"valid":{"true" if s.valid else "false"},"checked":{"true" if s.checked else "false"},'
+                f'"error":{"null" if err is None else js(err.value)},"message":{js(s.message)},'
+                f'"suggestion":{"null" if sug is None else js(sug)},"unmet":{unmet},"delta":{hit[1]},'
+                f'"progress":{float.__repr__(prog) if type(prog) is float else _dump(prog)},'
+                f'"satisfied":{"true" if s.satisfied else "false"}}}')
 
     def _graph(self, r: PlanReport) -> str:
         k = (id(r.problem), r.final_state)

@@ -19,6 +19,7 @@
 from __future__ import annotations
 
 import json
+import marshal
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,7 +151,12 @@ def _scene_key(scene: str | dict, base: Path | None) -> Any:
         except (OSError, ValueError):
             return ("path", scene, None)  # compiling will report why
         return ("path", str(path), st.st_mtime_ns, st.st_size)
-    return ("inline", repr(scene))  # exact for JSON values, and cheaper than dumping them again
+    # marshal (format 2: no back-references, so equal values give equal bytes) keeps JSON's types
+    # apart (1, 1.0 and true differ) and is ~3x cheaper than repr; unequal values never share bytes
+    try:
+        return ("inline", marshal.dumps(scene, 2))
+    except ValueError:  # not plain JSON values (an API caller's objects) or nested past marshal's limit
+        return ("inline-repr", repr(scene))
 
 
 def _compile(domain: str, scene: str | dict, pddl: str | None, instruction: str | None, name: str, *,

@@ -233,6 +233,19 @@ class _Where:
         return _Where(held, loc)
 
 
+_PICK, _PLACE, _FIXED = 0, 1, 2
+_MISSING: Any = object()
+
+
+class _Fast:
+    """A command the plan loop has read before: how to ground it, and its groundings so far."""
+
+    __slots__ = ("kind", "x", "name", "held", "command", "by")
+
+    def __init__(self, kind: int, x: str, name: str, held: str | None, command: str, by: dict) -> None:
+        self.kind, self.x, self.name, self.held, self.command, self.by = kind, x, name, held, command, by
+
+
 class Verifier:
     """Checks actions on a compiled :class:`Problem`.  Build once, call many times.
 
@@ -274,6 +287,12 @@ class Verifier:
             self._goal_literals = ((goal.atom, goal.positive),)
         elif isinstance(goal, All) and all(isinstance(c, Lit) for c in goal.children):
             self._goal_literals = tuple((c.atom, c.positive) for c in goal.children)  # type: ignore[union-attr]
+        #: for a literal goal: each goal atom's effect on the satisfied count when it becomes true
+        self._goal_sign: dict[Atom, int] = {}
+        for atom, pos in self._goal_literals or ():
+            self._goal_sign[atom] = self._goal_sign.get(atom, 0) + (1 if pos else -1)
+        self._fast: dict[str, _Fast | None] = {}
+        self._full_delta: dict[int, tuple[Grounded, tuple, frozenset[str]]] = {}
 
     # -- grounding ------------------------------------------------------------
     def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
@@ -315,6 +334,11 @@ class Verifier:
             if loc is not None and loc[0] == "inside":
                 return self._grounded("pick-out", (x, loc[2]))
             return self._grounded("pick", (x, loc[2] if loc else "?s"))
+        if verb == "place_next_to":
+            o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
+            loc = where.loc.get(x)
+            # next to X: onto the support X stands on
+            return self._grounded("place-next-to", (o, x, loc[2] if loc and loc[0] == "ontop" else "?s"))
         if verb in ("place_on", "place_inside"):
             # "place X on Y" names the object to place: the action is about X even when
             # the gripper holds something else (step() then reports (holding x) unmet)
@@ -331,6 +355,84 @@ class Verifier:
         if verb == "close":
             return self._grounded("close", (x,))
         return self._grounded(verb.replace("_", "-"), (x,))
+
+    def _fast_entry(self, text: str) -> "_Fast | None":
+        """What the plan loop's fast path needs to ground ``text`` without re-reading it: None
+        for anything but a well-formed command other than END (those take the general path)."""
+        parsed = self.parse(text)
+        cmd = parsed.command
+        if not parsed.ok or not isinstance(cmd, Command) or cmd.verb == "end":
+            return None
+        x = self._ids[cmd.args[0]]
+        held = self._ids.get(cmd.held) if cmd.held is not None else None
+        if cmd.held is not None and held is None:
+            return None
+        verb = cmd.verb
+        if verb == "pick":
+            kind = _PICK
+            name = "pick"
+        elif verb in ("place_on", "place_inside"):
+            kind = _PLACE
+            d, t = self.problem.domain, self._types[x]
+            name = ("place-inside" if verb == "place_inside" else "place-on-surface" if d.is_subtype(t, "furniture")
+                    else "place-on-box" if d.is_subtype(t, "box") else "place-on")
+        elif verb in ("open", "close", "turn_on", "turn_off"):
+            kind = _FIXED
+            name = ""
+        else:  # place next to (its support depends on the state): the general path
+            return None
+        entry = _Fast(kind, x, name, held, str(cmd), {})
+        if kind == _FIXED:
+            entry.by[None] = self.ground(cmd, self.initial, _Where(None, {}))
+        return entry
+
+    def _fast_ground(self, f: "_Fast", where: "_Where") -> Grounded:
+        """``ground`` for a fast-path entry: the result depends only on where the object is
+        (pick) or what is held (place), so it is memoised on that."""
+        if f.kind == _PICK:
+            loc = where.loc.get(f.x)
+            g = f.by.get(loc)
+            if g is None:
+                if loc is not None and loc[0] == "inside":
+                    g = self._grounded("pick-out", (f.x, loc[2]))
+                else:
+                    g = self._grounded("pick", (f.x, loc[2] if loc else "?s"))
+                f.by[loc] = g
+            return g
+        if f.kind == _PLACE:
+            o = f.held or where.held or "?o"
+            g = f.by.get(o)
+            if g is None:
+                g = f.by[o] = self._grounded(f.name, (o, f.x))
+            return g
+        return f.by[None]
+
+    def _applied_delta(self, g: Grounded, where: "_Where", held_before: str | None) -> Delta:
+        """ΔSG of ``g`` applied in full (every add new, every delete present); ``where`` is the
+        index after the step.  Memoised per ground action when no beside edge changes."""
+        hit = self._full_delta.get(id(g))
+        if hit is None or hit[0] is not g:
+            moved_objs = frozenset(a[1] for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside"))
+            hit = self._full_delta[id(g)] = (g, self._delta_full(g, held_before, where), moved_objs)
+        delta = hit[1]
+        if self._beside and hit[2]:
+            # before the step each moved object stood where the deleted atom says (or nowhere)
+            moved: dict[str, Atom | None] = {o: None for o in hit[2]}
+            for a in g.delete:
+                if a[0] in ("ontop", "inside"):
+                    moved[a[1]] = a
+            gained, lost = self._beside_change(moved, where)
+            if gained or lost:
+                delta = delta._replace(added_edges=(*delta.added_edges, *sorted(gained)),
+                                       removed_edges=(*delta.removed_edges, *sorted(lost)))
+        return delta
+
+    def _delta_full(self, g: Grounded, held_before: str | None, after: "_Where") -> Delta:
+        added_edges, removed_edges, states = self._edges_and_states(g.add, g.delete)
+        w = self._word
+        hb, ha = held_before, after.held
+        holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
+        return Delta(added_edges, removed_edges, states, holding)
 
     # -- explanations ---------------------------------------------------------
     def explain(self, atom: Atom, state: State, verb: str) -> str:
@@ -403,6 +505,9 @@ class Verifier:
             if len(cmd.args) != schema.arity:
                 return report(False, ErrorKind.ARITY, f"{cmd.name} takes {schema.arity} argument(s), "
                               f"got {len(cmd.args)}")
+        if isinstance(cmd, Command) and cmd.verb == "place_next_to" and "place-next-to" not in self._schemas:
+            return report(False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
+                          "'place next to'; use place on", command=str(cmd))
         g = self.ground(cmd, state, where)
         verb = VERB_TEXT[cmd.verb] if isinstance(cmd, Command) else cmd.name
         command = str(cmd)
@@ -575,18 +680,54 @@ class Verifier:
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
         ended = False
+        fast, sign = self._fast, self._goal_sign
+        lits = self._goal_literals
+        n_goal = len(lits) if lits is not None else 0
+        n_sat = sum(1 for atom, pos in lits if (atom in state) is pos) if lits is not None else 0
+        new_step = tuple.__new__
         for i, item in enumerate(plan):
-            text = item if isinstance(item, str) else str(dict(item)) if isinstance(item, Mapping) else repr(item)[:200]
             if halted is not None:
+                text = item if isinstance(item, str) else str(dict(item)) if isinstance(item, Mapping) \
+                    else repr(item)[:200]
                 prog = steps[-1].progress if steps else init_prog
                 sat = steps[-1].satisfied if steps else False
                 msg = "after END: not checked" if halted is ErrorKind.AFTER_END else "not checked (stop mode)"
                 steps.append(StepReport(i, text, None, None, False, False, halted, msg, (), _EMPTY, prog, sat))
                 continue
+            if lits is not None and type(item) is str:
+                # the fast path: a well-formed command whose preconditions hold and whose effects
+                # all change the state (what a valid plan is made of); anything else is _step's
+                f = fast.get(item, _MISSING)
+                if f is _MISSING:
+                    f = self._fast_entry(item)
+                    if len(fast) < _PARSE_MEMO and len(item) <= _MEMO_TEXT:
+                        fast[item] = f
+                if f is not None and (f.held is None or f.held == where.held):
+                    g = self._fast_ground(f, where)
+                    if g.type_error is None and not g.placeholders and g.pre <= state:
+                        add = g.add - state
+                        removed = g.delete & state
+                        if len(add) == len(g.add) and len(removed) == len(g.delete) and (add or removed):
+                            held_before = where.held
+                            where.after(add, removed, in_place=True)
+                            delta = self._applied_delta(g, where, held_before)
+                            state.difference_update(removed)
+                            state.update(add)
+                            seen.update(add)
+                            for a in add:
+                                n_sat += sign.get(a, 0)
+                            for a in removed:
+                                n_sat -= sign.get(a, 0)
+                            steps.append(new_step(StepReport, (
+                                i, item, f.command, g.text, True, True, None, "ok", (), delta,
+                                n_sat / n_goal if n_goal else 1.0, n_sat == n_goal, None)))
+                            continue
             res = self._step(state, item, index=i, seen=seen, where=where, in_place=True)
             steps.append(res.report)
             seen.update(res.added)
             state, where = res.state, res.where or where
+            if lits is not None:
+                n_sat = sum(1 for atom, pos in lits if (atom in state) is pos)
             if res.report.command == "END" and res.report.error in (None, ErrorKind.PREMATURE_END):
                 ended = True
                 halted = ErrorKind.AFTER_END

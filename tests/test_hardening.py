@@ -495,3 +495,22 @@ def test_every_command_refuses_unreadable_input_with_exit_2(capsys, fifo, argv):
     argv = [str(fifo) if a == "FIFO" else a for a in argv]
     rc, _, err = run(capsys, *argv)
     one_error(rc, err)
+
+
+def test_the_report_writer_is_byte_for_byte_the_json_report_on_many_plans():
+    """ReportWriter memoises step bodies (valid steps by their ΔSG object) and final scene graphs;
+    its lines must equal json.dumps of the report on plans that share tasks, commands and states."""
+    from gsr_sym.batch import BatchVerifier, ReportWriter, dumps_line, outcome_dict
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    batch, writer = BatchVerifier(), ReportWriter()
+    for t in range(6):
+        graph = random_scene(900 + t, 10 + 7 * t)
+        goal = random_goal(graph, t)
+        problem = compile_graph(graph, goal=goal)
+        for j in range(12):
+            plan = random_plan(problem, t * 100 + j % 5, 30, p_valid=(0.6, 0.9, 1.0)[j % 3])
+            o = batch.obj({"name": f"p{t}-{j}", "scene": graph.to_dict(), "goal": goal, "plan": plan},
+                          source=f"t{t}", line=j)
+            assert o.error is None
+            assert writer.line(o, key="line", value=j) == dumps_line(outcome_dict(o, key="line", value=j))

@@ -220,3 +220,28 @@ def test_paper_style_replies(box_problem):
     assert v.parse("Pick A, then Place B").status.value == "multi_action"
     p = v.parse("LLM: pick red cube 1")
     assert p.status.value == "hallucination" and p.suggestion == "red_cube_1"
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_the_plan_loop_fast_path_reports_what_step_by_step_checking_reports(seed):
+    """verify() takes a fast path for applicable commands (memoised grounding, a memoised ΔSG
+    per ground action, an incremental goal count); every field of every step must be what
+    step() -- the general path -- reports, beside edges and goal progress included."""
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    graph = random_scene(500 + seed, 8 + seed % 30)
+    goal = random_goal(graph, seed)
+    problem = compile_graph(graph, goal=goal)
+    v = Verifier(problem)
+    for j, p_valid in enumerate((0.5, 0.9, 1.0)):
+        plan = random_plan(problem, seed * 7 + j, 40, p_valid=p_valid)
+        plan = plan + plan[: len(plan) // 2]  # repeated commands: the memoised paths are taken again
+        for _ in range(2):  # the second run reuses the verifier's memos
+            report = v.verify(plan)
+            state, seen = set(v.initial), set(v.initial)
+            for i, text in enumerate(plan):
+                res = v.step(frozenset(state), text, index=i, seen=frozenset(seen))
+                assert report.steps[i] == res.report, f"seed {seed}, plan {j}, step {i}: {text!r}"
+                state = set(res.state)
+                seen |= res.added
+            assert report.final_state == frozenset(state)
