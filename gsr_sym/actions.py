@@ -45,6 +45,12 @@ VERBS = ("pick", "place_on", "place_inside", "open", "close", "turn_on", "turn_o
 VERB_TEXT = {"pick": "pick", "place_on": "place on", "place_inside": "place inside", "open": "open",
              "close": "close", "turn_on": "turn on", "turn_off": "turn off", "end": "END"}
 ARITY = {"pick": 1, "place_on": 1, "place_inside": 1, "open": 1, "close": 1, "turn_on": 1, "turn_off": 1, "end": 0}
+#: Verbs only some domains have (the household domain's ``place next to X``): not in VERBS, so
+#: the GSR-Bench action space (VERBS × ids) is unchanged; a domain without the action answers
+#: ``unknown_action``.
+EXTRA_VERBS = ("place_next_to",)
+VERB_TEXT["place_next_to"] = "place next to"
+ARITY["place_next_to"] = 1
 
 _OBJ = r"(?P<obj>\S+)"
 _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
@@ -52,6 +58,7 @@ _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
         ("end", r"end|task\s+end|task\s+ended|done|finish(?:ed)?|stop"),
         ("pick", rf"(?:pick(?:\s+up)?|grasp|grab)\s+{_OBJ}"),
         ("place_inside", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:inside|in|into)\s+{_OBJ}"),
+        ("place_next_to", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:next\s+to|beside)\s+{_OBJ}"),
         ("place_on", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:on\s+top\s+of|onto|on)\s+{_OBJ}"),
         ("open", rf"open\s+{_OBJ}"),
         ("close", rf"close\s+{_OBJ}"),
@@ -69,7 +76,9 @@ _MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:
 _SPLIT = re.compile(r"\n|;|,|\band then\b|\bthen\b|\band\b", re.IGNORECASE)
 _STRUCT_NAMES = {v.replace("_", ""): v for v in VERBS} | {"placeon": "place_on", "putin": "place_inside",
                                                            "placein": "place_inside", "putinside": "place_inside",
-                                                           "puton": "place_on", "taskend": "end"}
+                                                           "puton": "place_on", "taskend": "end",
+                                                           "placenextto": "place_next_to", "putnextto": "place_next_to",
+                                                           "placebeside": "place_next_to"}
 
 
 class ParseStatus(str, enum.Enum):
@@ -94,7 +103,7 @@ class Command:
         if self.verb == "end":
             return "END"
         if self.held is not None:  # place X on Y / place X inside Y
-            word = "on" if self.verb == "place_on" else "inside"
+            word = {"place_on": "on", "place_inside": "inside", "place_next_to": "next to"}[self.verb]
             return f"place {self.held} {word} {' '.join(self.args)}"
         return f"{VERB_TEXT[self.verb]} {' '.join(self.args)}"
 

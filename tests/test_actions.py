@@ -89,3 +89,18 @@ def test_structured_form():
 def test_ground_pddl_form():
     p = parse_reply("(pick red_cube_1 red_box)", IDS)
     assert p.command == PDDLCall("pick", ("red_cube_1", "red_box"))
+
+
+def test_place_next_to_is_read_and_only_the_household_domain_has_it():
+    from gsr_sym.actions import VERBS, parse_reply
+    from gsr_sym.examples import load_example
+    from gsr_sym.verify import ErrorKind, Verifier
+
+    ids = {"plate_1", "cup_1"}
+    for text in ("place next to plate_1", "put beside plate_1", {"action": "place_next_to", "args": ["plate_1"]}):
+        p = parse_reply(text, ids)
+        assert p.ok and p.command.verb == "place_next_to" and str(p.command) == "place next to plate_1"
+    assert str(parse_reply("put cup_1 next to plate_1", ids).command) == "place cup_1 next to plate_1"
+    assert "place_next_to" not in VERBS  # GSR-Bench's action space is unchanged
+    r = Verifier(load_example("stack_chairs").problem).verify(["pick yellow_chair", "place next to purple_chair"])
+    assert r.steps[1].error is ErrorKind.UNKNOWN_ACTION and "no 'place next to'" in r.steps[1].message

@@ -82,11 +82,12 @@ class PlannerPolicy:
 
         self.replans += 1
         try:
-            graph = repair(_observation(info), resolve_domain("gsr").taxonomy)
+            domain = getattr(self._task, "domain", "gsr")  # GSR-Bench tasks have none: gsr
+            graph = repair(_observation(info), resolve_domain(domain).taxonomy)
             if self._goal is None:
-                p0 = compile_graph(graph, goal=self._task.goal, name=self._task.id)
+                p0 = compile_graph(graph, domain, goal=self._task.goal, name=self._task.id)
                 self._goal = to_pddl(p0.goal) if p0.goal is not None else "(and)"
-            problem = compile_graph(graph, goal=self._goal, name=self._task.id)
+            problem = compile_graph(graph, domain, goal=self._goal, name=self._task.id)
             result = solve(problem, self.engine, timeout=self.timeout)
         except GsrError:
             return  # keep what is left of the previous plan

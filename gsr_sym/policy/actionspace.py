@@ -65,8 +65,9 @@ def grounded_goal(task: Any, info: dict[str, Any]) -> str:
     from gsr_sym.resources import resolve_domain
 
     try:
-        graph = repair(_observation(info), resolve_domain("gsr").taxonomy)
-        p0 = compile_graph(graph, goal=task.goal, name=task.id)
+        domain = getattr(task, "domain", "gsr")  # GSR-Bench tasks have none: gsr
+        graph = repair(_observation(info), resolve_domain(domain).taxonomy)
+        p0 = compile_graph(graph, domain, goal=task.goal, name=task.id)
     except GsrError:
         return task.goal
     return to_pddl(p0.goal) if p0.goal is not None else "(and)"
@@ -82,10 +83,11 @@ def action_space(task: Any, info: dict[str, Any], goal: str | None = None) -> Ac
     from gsr_sym.resources import resolve_domain
     from gsr_sym.verify import Verifier
 
-    graph = repair(_observation(info), resolve_domain("gsr").taxonomy)
+    domain = getattr(task, "domain", "gsr")
+    graph = repair(_observation(info), resolve_domain(domain).taxonomy)
     ids = tuple(n.id for n in graph.nodes)
     try:
-        problem = compile_graph(graph, goal=goal or task.goal, name=task.id)
+        problem = compile_graph(graph, domain, goal=goal or task.goal, name=task.id)
     except GsrError:
         return ActionSpace(ids, tuple(f"pick {i}" for i in ids), None, None)
     return ActionSpace(ids, tuple(command_space(graph, problem)), Verifier(problem), problem.init)
