@@ -145,6 +145,13 @@ def test_regions_next_to_and_under_are_goal_relations():
 def test_place_next_to_is_a_meta_skill_of_the_domain():
     p = compile_graph(_kitchen(), "household")
     v = Verifier(p)
+    from gsr_sym.actions import VERB_TEXT
+
+    if "place_next_to" in VERB_TEXT:  # the command form (actions.py)
+        r = v.verify(["pick can_1", "place next to plate_1"])
+        assert r.valid and r.steps[1].action == "(place-next-to can_1 plate_1 table_obj)"
+        gsr = Verifier(compile_graph(scene_graph.load("problems/examples/stack_chairs.scene.json"), "gsr"))
+        assert gsr.verify(["pick yellow_chair", "place next to blue_chair"]).steps[1].error.value == "unknown_action"
     r = v.verify(["pick can_1", "(place-next-to can_1 plate_1 table)"])
     assert r.valid and r.steps[1].delta.added_edges[0].target == "table"
     r = v.verify(["pick can_1", "(place-next-to can_1 drawer_1 table)"])

@@ -45,7 +45,10 @@ class LiberoTask:
 
     @property
     def domain(self) -> str:
-        """The domain the task was imported onto (``gsr`` for the bench's policies, see load_tasks)."""
+        """The domain the task was imported onto (the bench's policies plan and act over it).
+
+        The bench imports over ``gsr`` by default: the observation repair of the bench
+        (``gsr_sym.bench.noise.repair``) still reads a container inside a container as noise."""
         return self.imported.domain
 
     @property
@@ -129,7 +132,7 @@ def summarize(episodes: Sequence[Any], settings: dict[str, Any]) -> dict[str, An
 
 def markdown_table(summary: dict[str, Any]) -> str:
     s = summary["settings"]
-    lines = [f"# LIBERO (symbolic, {s.get('domain', 'gsr')} domain): {s['policy']}", "",
+    lines = [f"# LIBERO (symbolic, {s.get('domain', 'household')} domain): {s['policy']}", "",
              f"{s['tasks']} tasks × {s['trials']} trial(s), base seed {s['base_seed']}; "
              f"{s.get('weakened', 0)} task(s) with a goal weakened (see the import reports).", "",
              "| level | noise | TP | success | mean steps | episodes |", "|---|---:|---:|---:|---:|---:|"]
@@ -149,7 +152,7 @@ def run_libero(policy: str, folder: str | Path, *, trials: int = 1, noise: Seque
     settings = {"policy": policy, "suite": "libero", "folder": str(folder), "trials": trials, "noise": list(noise),
                 "base_seed": base_seed, "tasks": len(todo), "max_steps": max_steps,
                 "weakened": sum(t.weakened for t in todo),
-                "domain": ", ".join(sorted({t.imported.domain for t in todo})) or "gsr"}
+                "domain": ", ".join(sorted({t.imported.domain for t in todo})) or "household"}
     episodes = [run_episode(t, k, r, policy, base_seed, max_steps) for r in noise for t in todo for k in range(trials)]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
