@@ -248,3 +248,16 @@ def test_stacks_stand_inside_containers_but_nothing_goes_onto_what_it_carries():
                       {"id": "tray_1", "category": "tray"}, {"id": "food_1", "category": "food"}],
                      [["tray_1", "inside", "fridge_1"], ["food_1", "ontop", "tray_1"]])
     assert ("ontop", "food_1", "tray_1") in compile_graph(stacked, "household").init
+
+
+def test_the_import_report_lists_the_nodes_it_made(capsys):
+    from gsr_sym.bddl.cli import main
+
+    im = import_task(read_bddl(HOUSEHOLD))
+    made = {i: (c, w) for i, c, w in im.made}
+    assert made["kitchen_table_plate_right_region"] == ("region", "plate_right_region of kitchen_table; right of plate_1")
+    assert made["wooden_cabinet_1_top_region"] == ("drawer", "top_region of wooden_cabinet_1")
+    assert im.report_dict()["made"][0]["id"] == next(iter(made))
+    assert main([HOUSEHOLD]) == 0
+    assert ("  region  kitchen_table_plate_right_region: plate_right_region of kitchen_table; right of plate_1"
+            in capsys.readouterr().out)

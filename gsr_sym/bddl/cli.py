@@ -78,6 +78,9 @@ def _summary(path: str, report: dict) -> str:
         if m["how"] != "same name" or m["bddl"] != m["category"]:
             node = f" as {m['id']}" if m["id"] != m["name"] else ""
             lines.append(f"  mapped  {m['name']}{node}: {m['bddl']} -> {m['category']} (by {m['how']})")
+    for m in report.get("made", ()):
+        if m["category"] in ("region", "compartment"):
+            lines.append(f"  {m['category']:<7} {m['id']}: {m['what']}")
     for d in report["dropped"]:
         lines.append(f"  dropped {d['what']}: {d['why']} ({d['where']})")
     if "plan" in report:

@@ -70,6 +70,22 @@ class Imported:
     domain: str = "gsr"
     graph: SceneGraph | None = None  # the scene as a checked graph
 
+    @property
+    def made(self) -> tuple[tuple[str, str, str], ...]:
+        """Nodes made from sites and relations rather than declared: (id, category, what it is)."""
+        declared = {m.id for m in self.mapped}
+        out = []
+        for n in self.scene["nodes"]:
+            if n["id"] in declared:
+                continue
+            attrs = n.get("attributes", {})
+            what = attrs.get("bddl", "")
+            where = f"{str(attrs.get('side', '')).replace('_', ' ')} {attrs.get('anchor')}"
+            if "anchor" in attrs and where != what:
+                what += f"; {where}"
+            out.append((n["id"], n["category"], what))
+        return tuple(out)
+
     def plan_dict(self, scene: str | dict, plan: list[str] | None = None) -> dict[str, Any]:
         """A plan file (``plan.json``) for this task; ``scene`` is a path relative to it or the scene itself."""
         return {"name": self.task.name.lower(), "description": f"imported from {self.task.source} "
@@ -83,6 +99,7 @@ class Imported:
                 "goal": self.goal, "weakened": self.weakened,
                 "mapped": [{"name": m.name, "id": m.id, "bddl": m.bddl_category, "category": m.category, "how": m.how}
                            for m in self.mapped],
+                "made": [{"id": i, "category": c, "what": w} for i, c, w in self.made],
                 "dropped": [{"what": d.what, "why": d.why, "where": d.where} for d in self.dropped]}
 
 
