@@ -2,17 +2,18 @@
 
 Stages (each skipped when its output exists, each resumable inside):
 
-1. ``data``: the data engine's set (48,000 samples from 600 training scenes, seed 0);
-2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder, planning samples);
+1. ``data``: the data engine's planning samples of 1,500 training scenes (seed 0): every decision
+   point of every trajectory, one augmented copy each, in the compact prompt (:func:`data_plan`);
+2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
 4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random and the planner on all 180
-   tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 5 tasks of every cell with a short
+   tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 3 tasks of every cell with a short
    budget, the trained model after GRPO rank-decoded on all 180 tasks, and after SFT (free, rank)
    and after GRPO (free) on the first 10 tasks of every cell (the CPU time of the 2-core machine);
 5. ``table``: ``table.md`` and ``results.json``: TP, success and invalid-action rate per cell beside
    the paper's GSR-8B TP.
 
-``python -m gsr_sym.train.experiment [--out DIR] [--only STAGE …]``.
+``python -m gsr_sym.train.experiment [--out DIR] [--only STAGE …] [--workers N]``.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ PAPER_GSR8B = {"sod-easy": 1.000, "sod-general": 0.980, "sod-complex": 0.969, "s
                "sas-general": 0.980, "sas-complex": 0.940, "gcg-simple": 0.917, "gcg-general": 0.367,
                "gcg-complex": 0.250}
 STAGES = ("data", "sft", "grpo", "eval", "table")
-ZERO_SHOT_TASKS = 5
+ZERO_SHOT_TASKS = 3
 ZERO_SHOT_STEPS = 6
 #: SmolLM2 takes 5-15 s a step here (rank: one prompt pass and the candidates; feedback: up to two
 #: generations), so these rows get shorter budgets to fit the experiment's time
@@ -81,10 +82,24 @@ def _log(msg: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-def stage_data(out: Path) -> None:
-    from gsr_sym.data import SetPlan, run
+#: the training set: planning samples only, every decision point of every trajectory (plan,
+#: reorderings, a plan from an intermediate state) of DATA_SCENES training scenes, one augmented copy
+#: each, in the compact template's form
+DATA_SCENES = 1000
+DATA_PER_SCENE = 80
 
-    run(out / "data", SetPlan(samples=48000, seed=0, per_scene=80), workers=1, progress=False)
+
+def data_plan() -> "Any":
+    from gsr_sym.data import SetPlan
+
+    return SetPlan(samples=DATA_SCENES * DATA_PER_SCENE, seed=0, per_scene=DATA_PER_SCENE, kinds=("planning",),
+                   variants=1, prompt="compact")
+
+
+def stage_data(out: Path, workers: int = 2) -> None:
+    from gsr_sym.data import run
+
+    run(out / "data", data_plan(), workers=workers, progress=False)
 
 
 def stage_sft(out: Path, config: str) -> None:
@@ -105,7 +120,7 @@ def stage_grpo(out: Path, config: str) -> None:
         run_grpo(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
 
 
-def stage_eval(out: Path, only: Sequence[str] = ()) -> None:
+def stage_eval(out: Path, only: Sequence[str] = (), max_workers: int | None = None) -> None:
     from gsr_sym.bench.policies import make_policy
     from gsr_sym.bench.runner import run_bench
 
@@ -122,7 +137,8 @@ def stage_eval(out: Path, only: Sequence[str] = ()) -> None:
         settings = pol.settings() if hasattr(pol, "settings") else {"spec": r.policy}
         write_atomic(folder / "generation.json", json.dumps(
             settings | {"base_seed": 0, "tasks": r.tasks, "max_steps": r.max_steps}, indent=1) + "\n")
-        run_bench(r.policy, _tasks(r.tasks), out=folder, workers=r.workers, progress=False, max_steps=r.max_steps)
+        workers = min(r.workers, max_workers) if max_workers else r.workers
+        run_bench(r.policy, _tasks(r.tasks), out=folder, workers=workers, progress=False, max_steps=r.max_steps)
         write_atomic(folder / "time.json", json.dumps({"seconds": round(time.perf_counter() - t0, 1)}) + "\n")
 
 
@@ -204,6 +220,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--only", nargs="*", default=(), help=f"stages ({', '.join(STAGES)}) or eval run names")
     p.add_argument("--sft-config", default="configs/cpu-sft.toml")
     p.add_argument("--grpo-config", default="configs/cpu-grpo.toml")
+    p.add_argument("--workers", type=int, default=None,
+                   help="at most this many processes per stage (data and GSR-Bench runs; default: each its own)")
     args = p.parse_args(argv)
     out = Path(args.out)
     only = set(args.only)
@@ -214,13 +232,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     for s in stages:
         _log(f"stage {s}")
         if s == "data":
-            stage_data(out)
+            stage_data(out, **({"workers": args.workers} if args.workers else {}))
         elif s == "sft":
             stage_sft(out, args.sft_config)
         elif s == "grpo":
             stage_grpo(out, args.grpo_config)
         elif s == "eval":
-            stage_eval(out, evals)
+            stage_eval(out, evals, args.workers)
         else:
             print(stage_table(out))
     _log(f"done in {time.perf_counter() - t0:.0f} s")
