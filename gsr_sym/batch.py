@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Any
 
 from gsr_sym._io import loads_json, max_bytes
 from gsr_sym.errors import GsrError, InputError, PlanFormatError, shown
 from gsr_sym.plan_file import MAX_STEPS, PlanFile, load_plan, plan_from_dict
+from gsr_sym.scene_graph import Edge
 from gsr_sym.scene_graph import _node_to_dict as _node_dict
 from gsr_sym.verify import PlanReport, Verifier
 
@@ -179,7 +180,7 @@ class ReportWriter:
 
     def __init__(self, limit: int = 1 << 14, graphs: int = 512) -> None:
         self._deltas: dict[int, tuple] = {}
-        self._graphs: dict[tuple, tuple] = {}
+        self._texts: dict[int, tuple] = {}
         self._limit = limit
         self._graph_limit = graphs
         self._nodes: dict[int, tuple] = {}
@@ -207,7 +208,7 @@ class ReportWriter:
         hit = self._deltas.get(id(delta))
         if hit is None or hit[0] is not delta:
             hit = (delta, _encode(delta.to_dict()))
-            if len(self._deltas) < self._limit:
+            if len(self._deltas) < self._limit * 4:
                 self._deltas[id(delta)] = hit
         err, t, cmd, act, sug, prog = s.error, s.text, s.command, s.action, s.suggestion, s.progress
         unmet = _encode([{"atom": u.atom, "sentence": u.sentence, "kind": u.kind.value} for u in s.unmet]) \
@@ -222,13 +223,22 @@ class ReportWriter:
                 f'"satisfied":{"true" if s.satisfied else "false"}}}')
 
     def _graph(self, r: PlanReport) -> str:
-        k = (id(r.problem), r.final_state)
-        hit = self._graphs.get(k)
-        if hit is None or hit[0] is not r.problem:
-            hit = (r.problem, self._graph_json(r.final_graph))
-            if len(self._graphs) < self._graph_limit:
-                self._graphs[k] = hit
-        return hit[1]
+        p = r.problem
+        hit = self._texts.get(id(p))
+        if hit is None or hit[0] is not p:
+            if len(self._texts) >= self._graph_limit:
+                self._texts.pop(next(iter(self._texts)))
+            hit = self._texts[id(p)] = (p, _GraphText(p))
+        gt = hit[1]
+        if gt.checks < _SELF_CHECKS:  # the first graphs of a problem are also written the slow way
+            slow = self._graph_json(r.final_graph)
+            fast = gt(r.final_state)
+            gt.checks += 1
+            if fast != slow:  # a problem type whose to_graph does more: always the slow way
+                gt.checks = _SELF_CHECKS
+                gt.trusted = False
+            return slow
+        return gt(r.final_state) if gt.trusted else self._graph_json(r.final_graph)
 
     def _graph_json(self, g) -> str:
         """``json.dumps(g.to_dict())``, compact, from memoised node texts (most nodes of a final
@@ -242,11 +252,104 @@ class ReportWriter:
                 if len(memo) < self._limit:
                     memo[id(n)] = hit
             parts.append(hit[1])
-        edges = ",".join(f'{{"source":{_string(e.source)},"relation":{_string(e.relation)},'
-                         f'"target":{_string(e.target)}}}' for e in g.edges)
+        edges = ",".join(_edge_json(e) for e in g.edges)
         meta = f',"meta":{_encode(dict(g.meta))}' if g.meta else ""
         return (f'{{"nodes":[{",".join(parts)}],"edges":[{edges}],"robot":{{"holding":{_dump(g.holding)}}}'
                 f"{meta}}}")
+
+
+_SELF_CHECKS = 3
+
+
+def _edge_json(e) -> str:
+    return f'{{"source":{_string(e.source)},"relation":{_string(e.relation)},"target":{_string(e.target)}}}'
+
+
+class _GraphText:
+    """The compact JSON of ``problem.to_graph(state).to_dict()`` written straight from a state
+    of one problem (:meth:`gsr_sym.compile.Problem.to_graph`'s rules: the original graph's
+    edges while their atom holds, beside edges while both ends are home, the state's other
+    ontop/inside atoms sorted after them, node states from the fluents), with each node's
+    text memoised per set of states.  :class:`ReportWriter` checks it against the slow way on
+    a problem's first graphs and falls back for good on any difference."""
+
+    def __init__(self, problem) -> None:
+        from gsr_sym.compile import PREDICATE_STATES, SG_RELATIONS
+
+        self.checks = 0
+        self.trusted = True
+        self.words = PREDICATE_STATES
+        self.relations = SG_RELATIONS
+        ids, home = problem.ids, problem._home
+        self.names = problem.names
+        self.edges: list[tuple] = []
+        for e in problem.graph.edges:
+            s, t = ids[e.source], ids[e.target]
+            if e.relation == "beside":
+                self.edges.append((True, (s, home.get(s), t, home.get(t)), _edge_json(e)))
+            else:
+                self.edges.append((False, (e.relation, s, t), _edge_json(e)))
+        self.nodes = []
+        for n in problem.graph.nodes:
+            x = ids[n.id]
+            self.nodes.append((x, n, problem.category(x).openable, {n.states: _encode(_node_dict(n))}))
+        self.extra: dict[tuple, tuple] = {}
+        g = problem.graph
+        self.meta = f',"meta":{_encode(dict(g.meta))}' if g.meta else ""
+
+    def __call__(self, state) -> str:
+        names, words, relations = self.names, self.words, self.relations
+        located: dict[str, tuple] = {}
+        fluents: dict[str, set[str]] = {}
+        holding = None
+        for a in state:
+            p = a[0]
+            if p in relations:
+                located[a[1]] = a
+            elif p == "holding":
+                holding = names[a[1]]
+            else:
+                word = words.get(p)
+                if word is not None:
+                    fluents.setdefault(a[1], set()).add(word)
+        parts = []
+        keep = set()
+        for is_beside, data, text in self.edges:
+            if is_beside:
+                s, hs, t, ht = data
+                if located.get(s) == hs and located.get(t) == ht:
+                    parts.append(text)
+            elif data in state:
+                parts.append(text)
+                keep.add(data)
+        extra = []
+        for a in located.values():
+            if a not in keep:
+                hit = self.extra.get(a)
+                if hit is None:
+                    e = Edge(names[a[1]], a[0], names[a[2]])
+                    hit = self.extra[a] = (e, _edge_json(e))
+                extra.append(hit)
+        extra.sort(key=_first)
+        parts.extend(t for _, t in extra)
+        nodes = []
+        for x, n, openable, memo in self.nodes:
+            st = frozenset(fluents.get(x, ()))
+            if not openable:
+                st -= _LID
+            text = memo.get(st)
+            if text is None:
+                text = memo[st] = _encode(_node_dict(replace(n, states=st)))
+            nodes.append(text)
+        return (f'{{"nodes":[{",".join(nodes)}],"edges":[{",".join(parts)}],'
+                f'"robot":{{"holding":{_dump(holding)}}}{self.meta}}}')
+
+
+_LID = frozenset({"open", "closed"})
+
+
+def _first(pair: tuple) -> Any:
+    return pair[0]
 
 
 def _b(x: bool) -> str:

@@ -238,12 +238,52 @@ _MISSING: Any = object()
 
 
 class _Fast:
-    """A command the plan loop has read before: how to ground it, and its groundings so far."""
+    """A command the plan loop has read before: how to ground it, and its groundings so far
+    (keyed by what the grounding depends on: see :meth:`Verifier._record`)."""
 
-    __slots__ = ("kind", "x", "name", "held", "command", "by")
+    __slots__ = ("kind", "x", "name", "held", "command", "by", "fixed")
 
-    def __init__(self, kind: int, x: str, name: str, held: str | None, command: str, by: dict) -> None:
-        self.kind, self.x, self.name, self.held, self.command, self.by = kind, x, name, held, command, by
+    def __init__(self, kind: int, x: str, name: str, held: str | None, command: str) -> None:
+        self.kind, self.x, self.name, self.held, self.command = kind, x, name, held, command
+        self.by: dict[Any, _Applied] = {}
+        self.fixed: Grounded | None = None
+
+
+class _Applied:
+    """A ground action applied in full: its sets, ΔSG, the change to the goal count and to
+    the where-index, precomputed for the plan loop.  ``held_before`` is what the gripper held
+    when it was built; the ΔSG's holding change assumes it, so the loop checks it."""
+
+    __slots__ = ("g", "ok", "pre", "add", "delete", "text", "delta", "moved", "net_sat", "loc_set", "loc_del",
+                 "held_after", "held_before")
+
+    def __init__(self, g: Grounded, held_before: str | None, v: "Verifier") -> None:
+        self.g, self.pre, self.add, self.delete, self.text = g, g.pre, g.add, g.delete, g.text
+        self.ok = g.type_error is None and not g.placeholders and bool(g.add or g.delete)
+        self.held_before = held_before
+        held_after = held_before
+        for a in g.delete:
+            if a[0] == "holding":
+                held_after = None
+        for a in g.add:
+            if a[0] == "holding":
+                held_after = a[1]
+        self.held_after = held_after
+        new_loc = {a[1]: a for a in g.add if a[0] in ("ontop", "inside")}
+        self.loc_set = tuple(new_loc.items())
+        self.loc_del = tuple(a[1] for a in g.delete if a[0] in ("ontop", "inside") and a[1] not in new_loc)
+        #: the objects whose ontop/inside atom the action changes
+        self.moved = tuple({a[1]: None for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside")})
+        sign = v._goal_sign
+        self.net_sat = sum(sign.get(a, 0) for a in g.add) - sum(sign.get(a, 0) for a in g.delete)
+        if self.ok:
+            added_edges, removed_edges, states = v._edges_and_states(g.add, g.delete)
+            w = v._word
+            hb, ha = held_before, held_after
+            holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
+            self.delta = Delta(added_edges, removed_edges, states, holding)
+        else:
+            self.delta = _EMPTY
 
 
 class Verifier:
@@ -292,7 +332,7 @@ class Verifier:
         for atom, pos in self._goal_literals or ():
             self._goal_sign[atom] = self._goal_sign.get(atom, 0) + (1 if pos else -1)
         self._fast: dict[str, _Fast | None] = {}
-        self._full_delta: dict[int, tuple[Grounded, tuple, frozenset[str]]] = {}
+        self._initial_where = _Where.of(problem.init)
 
     # -- grounding ------------------------------------------------------------
     def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
@@ -381,58 +421,29 @@ class Verifier:
             name = ""
         else:  # place next to (its support depends on the state): the general path
             return None
-        entry = _Fast(kind, x, name, held, str(cmd), {})
+        entry = _Fast(kind, x, name, held, str(cmd))
         if kind == _FIXED:
-            entry.by[None] = self.ground(cmd, self.initial, _Where(None, {}))
+            entry.fixed = self.ground(cmd, self.initial, _Where(None, {}))
         return entry
 
-    def _fast_ground(self, f: "_Fast", where: "_Where") -> Grounded:
-        """``ground`` for a fast-path entry: the result depends only on where the object is
-        (pick) or what is held (place), so it is memoised on that."""
+    def _record(self, f: "_Fast", at: Any, held: str | None) -> "_Applied":
+        """The grounding of fast-path entry ``f`` when the gripper holds ``held`` and ``at`` is
+        what the grounding depends on (the object's ontop/inside atom for pick, the object to
+        place for place, None otherwise), with everything its full application (every add new,
+        every delete true) does, computed once."""
+        key = at
         if f.kind == _PICK:
-            loc = where.loc.get(f.x)
-            g = f.by.get(loc)
-            if g is None:
-                if loc is not None and loc[0] == "inside":
-                    g = self._grounded("pick-out", (f.x, loc[2]))
-                else:
-                    g = self._grounded("pick", (f.x, loc[2] if loc else "?s"))
-                f.by[loc] = g
-            return g
-        if f.kind == _PLACE:
-            o = f.held or where.held or "?o"
-            g = f.by.get(o)
-            if g is None:
-                g = f.by[o] = self._grounded(f.name, (o, f.x))
-            return g
-        return f.by[None]
-
-    def _applied_delta(self, g: Grounded, where: "_Where", held_before: str | None) -> Delta:
-        """ΔSG of ``g`` applied in full (every add new, every delete present); ``where`` is the
-        index after the step.  Memoised per ground action when no beside edge changes."""
-        hit = self._full_delta.get(id(g))
-        if hit is None or hit[0] is not g:
-            moved_objs = frozenset(a[1] for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside"))
-            hit = self._full_delta[id(g)] = (g, self._delta_full(g, held_before, where), moved_objs)
-        delta = hit[1]
-        if self._beside and hit[2]:
-            # before the step each moved object stood where the deleted atom says (or nowhere)
-            moved: dict[str, Atom | None] = {o: None for o in hit[2]}
-            for a in g.delete:
-                if a[0] in ("ontop", "inside"):
-                    moved[a[1]] = a
-            gained, lost = self._beside_change(moved, where)
-            if gained or lost:
-                delta = delta._replace(added_edges=(*delta.added_edges, *sorted(gained)),
-                                       removed_edges=(*delta.removed_edges, *sorted(lost)))
-        return delta
-
-    def _delta_full(self, g: Grounded, held_before: str | None, after: "_Where") -> Delta:
-        added_edges, removed_edges, states = self._edges_and_states(g.add, g.delete)
-        w = self._word
-        hb, ha = held_before, after.held
-        holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
-        return Delta(added_edges, removed_edges, states, holding)
+            loc = at
+            if loc is not None and loc[0] == "inside":
+                g = self._grounded("pick-out", (f.x, loc[2]))
+            else:
+                g = self._grounded("pick", (f.x, loc[2] if loc else "?s"))
+        elif f.kind == _PLACE:
+            g = self._grounded(f.name, (key, f.x))
+        else:
+            g = f.fixed
+        rec = f.by[(at, held)] = _Applied(g, held, self)
+        return rec
 
     # -- explanations ---------------------------------------------------------
     def explain(self, atom: Atom, state: State, verb: str) -> str:
@@ -673,14 +684,15 @@ class Verifier:
         """
         if mode not in ("continue", "stop"):
             raise ValueError(f"mode must be 'continue' or 'stop', got {mode!r}")
+        w0 = self._initial_where if state is None else _Where.of(state)
         state = set(self.initial if state is None else state)  # updated in place step by step
         init_prog = self.score(state)[0]
         seen: set[Atom] = set(state)
-        where = _Where.of(state)
+        where = _Where(w0.held, dict(w0.loc))
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
         ended = False
-        fast, sign = self._fast, self._goal_sign
+        fast, beside = self._fast, bool(self._beside)
         lits = self._goal_literals
         n_goal = len(lits) if lits is not None else 0
         n_sat = sum(1 for atom, pos in lits if (atom in state) is pos) if lits is not None else 0
@@ -702,24 +714,35 @@ class Verifier:
                     f = self._fast_entry(item)
                     if len(fast) < _PARSE_MEMO and len(item) <= _MEMO_TEXT:
                         fast[item] = f
-                if f is not None and (f.held is None or f.held == where.held):
-                    g = self._fast_ground(f, where)
-                    if g.type_error is None and not g.placeholders and g.pre <= state:
-                        add = g.add - state
-                        removed = g.delete & state
-                        if len(add) == len(g.add) and len(removed) == len(g.delete) and (add or removed):
-                            held_before = where.held
-                            where.after(add, removed, in_place=True)
-                            delta = self._applied_delta(g, where, held_before)
-                            state.difference_update(removed)
-                            state.update(add)
-                            seen.update(add)
-                            for a in add:
-                                n_sat += sign.get(a, 0)
-                            for a in removed:
-                                n_sat -= sign.get(a, 0)
+                if f is not None:
+                    held = where.held
+                    if f.held is None or f.held == held:
+                        kind = f.kind
+                        at = where.loc.get(f.x) if kind == _PICK else (f.held or held or "?o") \
+                            if kind == _PLACE else None
+                        rec = f.by.get((at, held))
+                        if rec is None:
+                            rec = self._record(f, at, held)
+                        if rec.ok and rec.pre <= state and rec.add.isdisjoint(state) and rec.delete <= state:
+                            state.difference_update(rec.delete)
+                            state.update(rec.add)
+                            seen.update(rec.add)
+                            loc = where.loc
+                            before = {o: loc.get(o) for o in rec.moved} if beside and rec.moved else None
+                            for o in rec.loc_del:
+                                loc.pop(o, None)
+                            for o, atom in rec.loc_set:
+                                loc[o] = atom
+                            where.held = rec.held_after
+                            delta = rec.delta
+                            if before is not None:
+                                gained, lost = self._beside_change(before, where)
+                                if gained or lost:
+                                    delta = delta._replace(added_edges=(*delta.added_edges, *sorted(gained)),
+                                                           removed_edges=(*delta.removed_edges, *sorted(lost)))
+                            n_sat += rec.net_sat
                             steps.append(new_step(StepReport, (
-                                i, item, f.command, g.text, True, True, None, "ok", (), delta,
+                                i, item, f.command, rec.text, True, True, None, "ok", (), delta,
                                 n_sat / n_goal if n_goal else 1.0, n_sat == n_goal, None)))
                             continue
             res = self._step(state, item, index=i, seen=seen, where=where, in_place=True)

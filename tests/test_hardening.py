@@ -514,3 +514,20 @@ def test_the_report_writer_is_byte_for_byte_the_json_report_on_many_plans():
                           source=f"t{t}", line=j)
             assert o.error is None
             assert writer.line(o, key="line", value=j) == dumps_line(outcome_dict(o, key="line", value=j))
+
+
+def test_the_report_writer_falls_back_to_to_graph_when_its_fast_graph_text_differs(monkeypatch):
+    """The writer's straight-from-the-state graph text is checked against to_graph on a problem's
+    first graphs; a difference (a problem type whose to_graph does more) means the slow way for good."""
+    import gsr_sym.batch as batch_mod
+    from gsr_sym.batch import BatchVerifier, ReportWriter, dumps_line, outcome_dict
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    monkeypatch.setattr(batch_mod._GraphText, "__call__", lambda self, state: '{"nodes":[]}')
+    batch, writer = BatchVerifier(), ReportWriter()
+    graph = random_scene(77, 20)
+    goal = random_goal(graph, 77)
+    problem = compile_graph(graph, goal=goal)
+    for j in range(8):
+        o = batch.obj({"scene": graph.to_dict(), "goal": goal, "plan": random_plan(problem, j, 20)}, source="x")
+        assert writer.line(o) == dumps_line(outcome_dict(o))
