@@ -172,3 +172,15 @@ def test_config_errors(tmp_path):
     from gsr_sym.train.cli import main
 
     assert main(["sft", "--config", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_ids_pretokenizer_keeps_a_scene_id_whole():
+    from gsr_sym.train.tokenizer import train_tokenizer
+
+    texts = ["on table: blue_cube_2\nin blue_box: red_cube_1\npick blue_cube_2"] * 50
+    ids = train_tokenizer(texts, vocab_size=400, pretokenizer="ids")
+    assert [ids.decode([i]) for i in ids("pick blue_cube_2")["input_ids"]] == ["pick", " blue_cube_2"]
+    byte = train_tokenizer(texts, vocab_size=400)
+    assert len(byte("pick blue_cube_2")["input_ids"]) > 2  # GPT-2's split: ' blue', '_', 'cube', '_', '2'
+    with pytest.raises(ValueError, match="unknown pretokenizer"):
+        train_tokenizer(texts, pretokenizer="words")

@@ -46,6 +46,8 @@ class ScratchModel:
     intermediate_size: int = 384
     vocab_size: int = 1024
     max_position: int = 2048
+    #: the tokenizer's pre-tokenizer: "bytelevel" or "ids" (gsr_sym/train/tokenizer.py)
+    pretokenizer: str = "bytelevel"
 
 
 @dataclass(frozen=True, slots=True)

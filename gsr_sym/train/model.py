@@ -49,7 +49,7 @@ def build(spec: ModelSpec, *, texts: Iterable[str] = (), seed: int = 0) -> tuple
         raise TrainError(f"unknown dtype '{spec.dtype}'", where="model.dtype")
     set_seed(seed)
     if spec.source == "scratch":
-        tok = train_tokenizer(texts, vocab_size=spec.scratch.vocab_size)
+        tok = train_tokenizer(texts, vocab_size=spec.scratch.vocab_size, pretokenizer=spec.scratch.pretokenizer)
         model = AutoModelForCausalLM.from_config(scratch_config(spec.scratch, tok), dtype=dtype)
         return model, tok
     if spec.source == "smollm2":

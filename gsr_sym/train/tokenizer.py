@@ -27,13 +27,26 @@ CHAT_TEMPLATE = (
 )
 
 
-def train_tokenizer(texts: Iterable[str], *, vocab_size: int = 1024, out: str | Path | None = None):
+#: pre-tokenizers: "bytelevel" (GPT-2's: ``blue_cube_2`` is split at ``_`` and digits before BPE) or
+#: "ids" (split only at spaces, ``:`` and ``,``, so BPE may learn a scene id as one token)
+PRETOKENIZERS = ("bytelevel", "ids")
+
+
+def train_tokenizer(texts: Iterable[str], *, vocab_size: int = 1024, out: str | Path | None = None,
+                    pretokenizer: str = "bytelevel"):
     """A ``PreTrainedTokenizerFast`` trained on ``texts`` (saved to ``out`` when given)."""
-    from tokenizers import Tokenizer, decoders, models, pre_tokenizers, trainers
+    from tokenizers import Regex, Tokenizer, decoders, models, pre_tokenizers, trainers
     from transformers import PreTrainedTokenizerFast
 
     tok = Tokenizer(models.BPE())
-    tok.pre_tokenizer = pre_tokenizers.ByteLevel(add_prefix_space=False)
+    if pretokenizer == "ids":
+        tok.pre_tokenizer = pre_tokenizers.Sequence([
+            pre_tokenizers.Split(Regex(r" ?[^\s:,]+|[:,]|\s+"), behavior="isolated"),
+            pre_tokenizers.ByteLevel(add_prefix_space=False, use_regex=False)])
+    elif pretokenizer == "bytelevel":
+        tok.pre_tokenizer = pre_tokenizers.ByteLevel(add_prefix_space=False)
+    else:
+        raise ValueError(f"unknown pretokenizer '{pretokenizer}'; known: {', '.join(PRETOKENIZERS)}")
     tok.decoder = decoders.ByteLevel()
     trainer = trainers.BpeTrainer(vocab_size=vocab_size, special_tokens=list(SPECIALS), show_progress=False,
                                   initial_alphabet=pre_tokenizers.ByteLevel.alphabet())
