@@ -144,6 +144,10 @@ _BRACKETED = re.compile(r"\[([^\s\[\]]+)\]")      # place on [red_box]
 _THE = re.compile(r" the ", re.IGNORECASE)          # pick up the red_cube_1
 
 
+def _inside(m: re.Match[str]) -> str:
+    return m.group(1)
+
+
 def _clean(text: str) -> str:
     """Strip a reply's decoration from one command.  Every pattern here is linear in the
     text's length: whitespace is collapsed first, and no pattern can rescan a run of it."""
@@ -153,7 +157,8 @@ def _clean(text: str) -> str:
     t = t.replace("**", "").replace("`", "").strip()
     t = t.strip("\"'“”‘’ ")
     t = t.rstrip(".!").strip()
-    t = _BRACKETED.sub(r"\1", t)
+    if "[" in t:  # (a template substitution costs tens of µs even when nothing matches)
+        t = _BRACKETED.sub(_inside, t)
     t = _THE.sub(" ", f" {t} ")
     return " ".join(t.split())
 

@@ -273,7 +273,9 @@ class _Applied:
         self.loc_set = tuple(new_loc.items())
         self.loc_del = tuple(a[1] for a in g.delete if a[0] in ("ontop", "inside") and a[1] not in new_loc)
         #: the objects whose ontop/inside atom the action changes
-        self.moved = tuple({a[1]: None for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside")})
+        #: (only those with beside edges in the scene matter for ΔSG: an edge changes through its ends)
+        self.moved = tuple(o for o in {a[1]: None for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside")}
+                           if o in v._beside)
         sign = v._goal_sign
         self.net_sat = sum(sign.get(a, 0) for a in g.add) - sum(sign.get(a, 0) for a in g.delete)
         if self.ok:
@@ -313,6 +315,7 @@ class Verifier:
             if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
                 self._guard[a[2]] = a[1]
         self._grounded_cache: dict[tuple[str, tuple[str, ...]], Grounded] = {}
+        self._grounders: dict[str, Any] = {}
         self._parsed: dict[str, Parsed] = {}
         self._edge_cache: dict[tuple[frozenset, frozenset], tuple] = {}
         self._beside: dict[str, list[Edge]] = {}
@@ -344,7 +347,11 @@ class Verifier:
 
     def _ground_new(self, name: str, args: tuple[str, ...]) -> Grounded:
         schema = self._schemas[name]
-        pre, add, delete = schema.ground(args)  # once per (schema, args): _grounded caches the result
+        grounder = self._grounders.get(name)
+        if grounder is None:
+            grounder = self._grounders[name] = _grounder(schema)
+        # once per (schema, args): _grounded caches the result
+        pre, add, delete = grounder(args) if len(args) == schema.arity else schema.ground(args)
         # (state − delete) ∪ add: an atom an action both deletes and adds stays true
         delete = delete - add
         d = self.problem.domain
@@ -692,7 +699,7 @@ class Verifier:
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
         ended = False
-        fast, beside = self._fast, bool(self._beside)
+        fast = self._fast
         lits = self._goal_literals
         n_goal = len(lits) if lits is not None else 0
         n_sat = sum(1 for atom, pos in lits if (atom in state) is pos) if lits is not None else 0
@@ -728,7 +735,7 @@ class Verifier:
                             state.update(rec.add)
                             seen.update(rec.add)
                             loc = where.loc
-                            before = {o: loc.get(o) for o in rec.moved} if beside and rec.moved else None
+                            before = {o: loc.get(o) for o in rec.moved} if rec.moved else None
                             for o in rec.loc_del:
                                 loc.pop(o, None)
                             for o, atom in rec.loc_set:
@@ -757,6 +764,24 @@ class Verifier:
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
         return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
+
+
+def _grounder(schema: Schema) -> Any:
+    """``schema.ground`` as one generated function of the argument tuple: each atom is a tuple
+    display with the arguments at their positions (predicate names and constants are inserted
+    with ``repr``, so the source is only tuple and string literals).  Several times faster
+    than substituting through a binding per call, and the same sets."""
+    index = {var: i for i, (var, _) in enumerate(schema.params)}
+
+    def atom(a: Atom) -> str:
+        return "(" + "".join(f"a[{index[x]}], " if x in index else f"{x!r}, " for x in a[1:]).join(
+            (f"{a[0]!r}, ", "")) + ")"
+
+    def atoms(xs: tuple[Atom, ...]) -> str:
+        return "frozenset((" + "".join(atom(x) + ", " for x in xs) + "))"
+
+    source = f"lambda a: ({atoms(schema.pre)}, {atoms(schema.add)}, {atoms(schema.delete)})"
+    return eval(source, {"__builtins__": {}, "frozenset": frozenset})  # noqa: S307 (literals only)
 
 
 _ORDER = {"packable": 0, "support": 0, "container": 0, "openable": 0, "holding": 1, "handempty": 1}

@@ -245,3 +245,15 @@ def test_the_plan_loop_fast_path_reports_what_step_by_step_checking_reports(seed
                 state = set(res.state)
                 seen |= res.added
             assert report.final_state == frozenset(state)
+
+
+@pytest.mark.parametrize("domain", ["gsr", "household"])
+def test_generated_grounders_give_the_schemas_own_sets(domain):
+    from gsr_sym.resources import resolve_domain
+    from gsr_sym.verify import _grounder
+
+    d = resolve_domain(domain).domain
+    for schema in d.schemas.values():
+        for k in range(3):
+            args = tuple(f"x{k}_{i}" if (i + k) % 2 else "table_obj" for i in range(schema.arity))
+            assert _grounder(schema)(args) == schema.ground(args), schema.name
