@@ -335,7 +335,7 @@ class Verifier:
         for atom, pos in self._goal_literals or ():
             self._goal_sign[atom] = self._goal_sign.get(atom, 0) + (1 if pos else -1)
         self._fast: dict[str, _Fast | None] = {}
-        self._initial_where = _Where.of(problem.init)
+        self._initial_where: _Where | None = None  # built by the first verify()
 
     # -- grounding ------------------------------------------------------------
     def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
@@ -349,7 +349,7 @@ class Verifier:
         schema = self._schemas[name]
         grounder = self._grounders.get(name)
         if grounder is None:
-            grounder = self._grounders[name] = _grounder(schema)
+            grounder = self._grounders[name] = _grounder_of(schema)
         # once per (schema, args): _grounded caches the result
         pre, add, delete = grounder(args) if len(args) == schema.arity else schema.ground(args)
         # (state − delete) ∪ add: an atom an action both deletes and adds stays true
@@ -691,7 +691,12 @@ class Verifier:
         """
         if mode not in ("continue", "stop"):
             raise ValueError(f"mode must be 'continue' or 'stop', got {mode!r}")
-        w0 = self._initial_where if state is None else _Where.of(state)
+        if state is None:
+            w0 = self._initial_where
+            if w0 is None:
+                w0 = self._initial_where = _Where.of(self.initial)
+        else:
+            w0 = _Where.of(state)
         state = set(self.initial if state is None else state)  # updated in place step by step
         init_prog = self.score(state)[0]
         seen: set[Atom] = set(state)
@@ -764,6 +769,20 @@ class Verifier:
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
         return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
+
+
+_GROUNDERS: dict[Schema, Any] = {}
+
+
+def _grounder_of(schema: Schema) -> Any:
+    """The generated grounder of ``schema``, built once per process (generating one costs more
+    than grounding many times; the schemas of a domain are shared by all its problems)."""
+    hit = _GROUNDERS.get(schema)
+    if hit is None:
+        if len(_GROUNDERS) >= 4096:
+            _GROUNDERS.pop(next(iter(_GROUNDERS)))
+        hit = _GROUNDERS[schema] = _grounder(schema)
+    return hit
 
 
 def _grounder(schema: Schema) -> Any:
