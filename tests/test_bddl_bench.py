@@ -11,11 +11,11 @@ def test_tasks_from_a_folder_run_in_the_bench_environment(tmp_path):
     folder.mkdir()
     for name in ("libero_kitchen", "libero_regions"):
         shutil.copy(f"problems/bddl/{name}.bddl", folder)
-    tasks = load_tasks(tmp_path)                               # over the gsr domain: no regions
+    tasks = load_tasks(tmp_path)                               # over the household domain: goals as written
     assert [(t.id, t.cell, t.name, t.weakened, t.domain) for t in tasks] == [
-        ("libero-goal-00", "libero-goal", "libero_kitchen", False, "gsr"),
-        ("libero-goal-01", "libero-goal", "libero_regions", True, "gsr")]
-    assert [t.weakened for t in load_tasks(tmp_path, domain="household")] == [False, False]   # as written
+        ("libero-goal-00", "libero-goal", "libero_kitchen", False, "household"),
+        ("libero-goal-01", "libero-goal", "libero_regions", False, "household")]
+    assert [t.weakened for t in load_tasks(tmp_path, domain="gsr")] == [False, True]   # gsr: no regions
     env = make(tasks[0])
     obs, info = env.reset(seed=0)
     assert obs["instruction"].startswith("put the cream cheese in the top drawer") and info["cell"] == "libero-goal"
@@ -26,7 +26,7 @@ def test_tasks_from_a_folder_run_in_the_bench_environment(tmp_path):
     assert "| GOAL | 0 | 1.000 | 1.000 |" in (tmp_path / "out" / "table.md").read_text()
     assert len((tmp_path / "out" / "episodes.jsonl").read_text().splitlines()) == 2
     settings = json.loads((tmp_path / "out" / "summary.json").read_text())["settings"]
-    assert settings["weakened"] == 1 and settings["domain"] == "gsr"
+    assert settings["weakened"] == 0 and settings["domain"] == "household"
 
 
 def test_the_cli_runs_the_libero_suite(tmp_path, capsys):

@@ -269,3 +269,20 @@ def test_the_180_frozen_tasks_are_180_different_tasks():
 
     keys = {symbolic_key(load_task(t).graph) for t in bench.task_ids()}
     assert len(keys) == 180
+
+
+def test_repair_keeps_a_container_inside_a_container_on_the_household_domain():
+    """A bowl in a drawer is right on the household domain (containers go into containers) and
+    must survive the observation repair; on gsr a container inside a container is still turned back."""
+    from gsr_sym.bench.noise import Observation, repair
+    from gsr_sym.resources import resolve_domain
+    from gsr_sym.scene_graph import Edge, Node
+
+    nodes = (Node("table", "table"), Node("drawer_1", "drawer"), Node("bowl_1", "bowl"))
+    edges = (Edge("drawer_1", "ontop", "table"), Edge("bowl_1", "inside", "drawer_1"))
+    g = repair(Observation(nodes, edges, None, 0, 0), resolve_domain("household").taxonomy)
+    assert Edge("bowl_1", "inside", "drawer_1") in g.edges
+    big = (Node("table", "table"), Node("basket_1", "basket"), Node("bowl_1", "bowl"))
+    g = repair(Observation(big, (Edge("basket_1", "inside", "bowl_1"), Edge("bowl_1", "ontop", "table")), None, 0, 0),
+               resolve_domain("household").taxonomy)
+    assert Edge("basket_1", "inside", "bowl_1") not in g.edges  # a basket does not fit in a bowl

@@ -45,10 +45,7 @@ class LiberoTask:
 
     @property
     def domain(self) -> str:
-        """The domain the task was imported onto (the bench's policies plan and act over it).
-
-        The bench imports over ``gsr`` by default: the observation repair of the bench
-        (``gsr_sym.bench.noise.repair``) still reads a container inside a container as noise."""
+        """The domain the task was imported onto (the bench's policies plan and act over it)."""
         return self.imported.domain
 
     @property
@@ -66,7 +63,7 @@ def level_of(folder: Path) -> str:
     return LEVELS.get(folder.name, folder.name.lower().replace("_", "-") or "tasks")
 
 
-def load_tasks(folder: str | Path, *, domain: str = "gsr") -> list[LiberoTask]:
+def load_tasks(folder: str | Path, *, domain: str = "household") -> list[LiberoTask]:
     """Every BDDL file under ``folder`` as a task (sorted by level, then file name).
 
     Raises:

@@ -76,6 +76,8 @@ def repair(obs: Observation, taxonomy=None) -> SceneGraph:
             return True
         if e.relation == "ontop":
             return not (src.kind == "furniture" and dst.movable)
+        if dst.holds:  # a taxonomy with sizes (household): what fits, containers into containers too
+            return src.fits_inside(dst)
         return dst.container and not src.container
 
     located: dict[str, str] = {}
