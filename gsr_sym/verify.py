@@ -251,16 +251,15 @@ class _Fast:
 
 class _Applied:
     """A ground action applied in full: its sets, ΔSG, the change to the goal count and to
-    the where-index, precomputed for the plan loop.  ``held_before`` is what the gripper held
-    when it was built; the ΔSG's holding change assumes it, so the loop checks it."""
+    the where-index, precomputed for the plan loop.  The ΔSG's holding change assumes the
+    gripper held ``held_before``, which is why the held object is part of a record's key."""
 
-    __slots__ = ("g", "ok", "pre", "add", "delete", "text", "delta", "moved", "net_sat", "loc_set", "loc_del",
-                 "held_after", "held_before")
+    __slots__ = ("ok", "pre", "add", "delete", "text", "delta", "moved", "net_sat", "loc_set", "loc_del",
+                 "held_after")
 
     def __init__(self, g: Grounded, held_before: str | None, v: "Verifier") -> None:
-        self.g, self.pre, self.add, self.delete, self.text = g, g.pre, g.add, g.delete, g.text
+        self.pre, self.add, self.delete, self.text = g.pre, g.add, g.delete, g.text
         self.ok = g.type_error is None and not g.placeholders and bool(g.add or g.delete)
-        self.held_before = held_before
         held_after = held_before
         for a in g.delete:
             if a[0] == "holding":
