@@ -252,13 +252,17 @@ class ReportWriter:
                 if len(memo) < self._limit:
                     memo[id(n)] = hit
             parts.append(hit[1])
-        edges = ",".join(_edge_json(e) for e in g.edges)
         meta = f',"meta":{_encode(dict(g.meta))}' if g.meta else ""
-        return (f'{{"nodes":[{",".join(parts)}],"edges":[{edges}],"robot":{{"holding":{_dump(g.holding)}}}'
-                f"{meta}}}")
+        return _graph_text(parts, [_edge_json(e) for e in g.edges], g.holding, meta)
 
 
 _SELF_CHECKS = 3
+
+
+def _graph_text(nodes: list[str], edges: list[str], holding: str | None, meta: str) -> str:
+    """A scene graph's compact JSON from its node and edge texts (``SceneGraph.to_dict``'s keys)."""
+    return (f'{{"nodes":[{",".join(nodes)}],"edges":[{",".join(edges)}],"robot":{{"holding":{_dump(holding)}}}'
+            f"{meta}}}")
 
 
 def _edge_json(e) -> str:
@@ -341,8 +345,7 @@ class _GraphText:
             if text is None:
                 text = memo[st] = _encode(_node_dict(replace(n, states=st)))
             nodes.append(text)
-        return (f'{{"nodes":[{",".join(nodes)}],"edges":[{",".join(parts)}],'
-                f'"robot":{{"holding":{_dump(holding)}}}{self.meta}}}')
+        return _graph_text(nodes, parts, holding, self.meta)
 
 
 _LID = frozenset({"open", "closed"})

@@ -279,10 +279,7 @@ class _Applied:
         self.net_sat = sum(sign.get(a, 0) for a in g.add) - sum(sign.get(a, 0) for a in g.delete)
         if self.ok:
             added_edges, removed_edges, states = v._edges_and_states(g.add, g.delete)
-            w = v._word
-            hb, ha = held_before, held_after
-            holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
-            self.delta = Delta(added_edges, removed_edges, states, holding)
+            self.delta = Delta(added_edges, removed_edges, states, v._holding_change(held_before, held_after))
         else:
             self.delta = _EMPTY
 
@@ -362,6 +359,19 @@ class Verifier:
                                 f"{name} needs {_a(t)} object there")
         return Grounded(schema, args, pre, add, delete)
 
+    def _pick(self, x: str, loc: Atom | None) -> Grounded:
+        """``pick X`` where X's ontop/inside atom is ``loc``: out of its container, or off its support."""
+        if loc is not None and loc[0] == "inside":
+            return self._grounded("pick-out", (x, loc[2]))
+        return self._grounded("pick", (x, loc[2] if loc else "?s"))
+
+    def _holding_change(self, before: str | None, after: str | None) -> tuple[str | None, str | None] | None:
+        """ΔSG's gripper change in graph ids, None when the gripper holds the same."""
+        if before == after:
+            return None
+        w = self._word
+        return (w(before) if before else None, w(after) if after else None)
+
     def _word(self, name: str) -> str:
         return self._names.get(name, name)
 
@@ -376,10 +386,7 @@ class Verifier:
         d = self.problem.domain
         t = self._types[x]
         if verb == "pick":
-            loc = where.loc.get(x)
-            if loc is not None and loc[0] == "inside":
-                return self._grounded("pick-out", (x, loc[2]))
-            return self._grounded("pick", (x, loc[2] if loc else "?s"))
+            return self._pick(x, where.loc.get(x))
         if verb == "place_next_to":
             o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
             loc = where.loc.get(x)
@@ -437,15 +444,10 @@ class Verifier:
         what the grounding depends on (the object's ontop/inside atom for pick, the object to
         place for place, None otherwise), with everything its full application (every add new,
         every delete true) does, computed once."""
-        key = at
         if f.kind == _PICK:
-            loc = at
-            if loc is not None and loc[0] == "inside":
-                g = self._grounded("pick-out", (f.x, loc[2]))
-            else:
-                g = self._grounded("pick", (f.x, loc[2] if loc else "?s"))
+            g = self._pick(f.x, at)
         elif f.kind == _PLACE:
-            g = self._grounded(f.name, (key, f.x))
+            g = self._grounded(f.name, (at, f.x))
         else:
             g = f.fixed
         rec = f.by[(at, held)] = _Applied(g, held, self)
@@ -625,15 +627,12 @@ class Verifier:
         if hit is None:
             hit = self._edge_cache[key] = self._edges_and_states(add, removed)
         added_edges, removed_edges, states = hit
-        w = self._word
         if moved and self._beside:
             gained, lost = self._beside_change(moved, after)
             if gained or lost:
                 added_edges = (*added_edges, *sorted(gained))
                 removed_edges = (*removed_edges, *sorted(lost))
-        hb, ha = held_before, after.held
-        holding = (w(hb) if hb else None, w(ha) if ha else None) if hb != ha else None
-        return Delta(tuple(added_edges), tuple(removed_edges), states, holding)
+        return Delta(tuple(added_edges), tuple(removed_edges), states, self._holding_change(held_before, after.held))
 
     def _edges_and_states(self, add: frozenset[Atom], removed: frozenset[Atom]) -> tuple:
         w = self._word
