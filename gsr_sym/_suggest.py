@@ -25,10 +25,23 @@ _COMMON = 4000
 MAX_NAME = 256
 
 
+class Pool(frozenset):
+    """A frozenset of names that keeps its :class:`Suggester` (built on the first suggestion)."""
+
+    __slots__ = ("_index",)
+
+    def index(self) -> "Suggester":
+        try:
+            return self._index
+        except AttributeError:
+            self._index = Suggester(self)
+            return self._index
+
+
 class Suggester:
     """An index over a pool of names; :meth:`closest` answers like :func:`closest`."""
 
-    __slots__ = ("pool", "_lower", "_by_lower", "_grams", "_memo")
+    __slots__ = ("pool", "_lower", "_by_lower", "_grams", "_memo", "_bounds")
 
     def __init__(self, candidates: Iterable[str]) -> None:
         self.pool: list[str] = sorted(set(candidates))
@@ -38,6 +51,7 @@ class Suggester:
             self._by_lower.setdefault(low, []).append(c)
         self._grams: dict[str, list[int]] | None = None
         self._memo: dict[str, str | None] = {}
+        self._bounds: dict[str, _Bounded] = {}
 
     def closest(self, name: str) -> str | None:
         hit = self._memo.get(name, ...)
@@ -54,13 +68,33 @@ class Suggester:
         prefixed = self._prefixed(low)
         if prefixed:
             return min(prefixed, key=lambda c: (abs(len(c) - len(name)), c))
-        pool = self.pool if len(self.pool) <= SMALL else self._shortlist(name)
+        if len(self.pool) <= SMALL:
+            hit = self._bounded("pool").best(name)
+            if hit is not None:
+                return hit
+            lowered = self._bounded("lower")
+            hit = lowered.best(low.replace(" ", "_"))
+            return lowered.original[hit] if hit is not None else None
+        pool = self._shortlist(name)
         hit = best_match(name, pool)
         if hit is not None:
             return hit
-        lowered = {c.lower(): c for c in pool}
-        hit = best_match(low.replace(" ", "_"), list(lowered))
-        return lowered[hit] if hit is not None else None
+        lowered_map = {c.lower(): c for c in pool}
+        hit = best_match(low.replace(" ", "_"), list(lowered_map))
+        return lowered_map[hit] if hit is not None else None
+
+    def _bounded(self, which: str) -> "_Bounded":
+        b = self._bounds.get(which)
+        if b is None:
+            if which == "pool":
+                b = _Bounded(self.pool)
+            else:  # the lowered pool, the last original of each lowered name (as the dict below keeps)
+                lowered: dict[str, str] = {}
+                for c in self.pool:
+                    lowered[c.lower()] = c
+                b = _Bounded(list(lowered), lowered)
+            self._bounds[which] = b
+        return b
 
     def _prefixed(self, low: str) -> list[str]:
         """Candidates that extend ``low`` or that ``low`` extends (case-insensitively)."""
@@ -109,6 +143,61 @@ def best_match(word: str, pool: list[str], cutoff: float = 0.6) -> str | None:
     return None if best is None else best[1]
 
 
+class _Bounded:
+    """:func:`best_match` over a fixed pool, exactly, with the pool's ``quick_ratio`` bounds
+    computed at once (numpy, from per-candidate character counts): candidates are tried best bound
+    first and the search stops at the first bound below the best ratio found (or the cutoff)."""
+
+    __slots__ = ("pool", "original", "_cols", "_counts", "_lens")
+
+    def __init__(self, pool: list[str], original: dict[str, str] | None = None) -> None:
+        import numpy as np
+
+        self.pool = list(pool)
+        self.original = original or {}
+        cols: dict[str, int] = {}
+        for c in self.pool:
+            for ch in c:
+                if ch not in cols:
+                    cols[ch] = len(cols)
+        counts = np.zeros((len(self.pool), len(cols) + 1), dtype=np.int64)
+        for i, c in enumerate(self.pool):
+            for ch in c:
+                counts[i, cols[ch]] += 1
+        self._cols, self._counts = cols, counts
+        self._lens = np.fromiter((len(c) for c in self.pool), dtype=np.int64, count=len(self.pool))
+
+    def best(self, word: str, cutoff: float = 0.6) -> str | None:
+        if not self.pool:
+            return None
+        import numpy as np
+
+        want = np.zeros(self._counts.shape[1], dtype=np.int64)
+        cols = self._cols
+        for ch in word:
+            j = cols.get(ch)
+            if j is not None:
+                want[j] += 1
+        total = self._lens + len(word)
+        # difflib's quick_ratio, 2.0 * matches / length (1.0 for two empty strings), >= ratio()
+        bound = np.where(total > 0, 2.0 * np.minimum(self._counts, want).sum(axis=1) / np.maximum(total, 1), 1.0)
+        order = np.argsort(-bound, kind="stable")
+        s = difflib.SequenceMatcher()
+        s.set_seq2(word)
+        best: tuple[float, str] | None = None
+        lim = cutoff
+        for i, q in zip(order.tolist(), bound[order].tolist()):
+            if q < lim:
+                break
+            x = self.pool[i]
+            s.set_seq1(x)
+            r = s.ratio()
+            if r >= lim and (best is None or (r, x) > best):
+                best = (r, x)
+                lim = r
+        return None if best is None else best[1]
+
+
 def _trigrams(text: str) -> set[str]:
     t = f"^{text.lower()}$"
     return {t[i:i + 3] for i in range(len(t) - 2)}
@@ -124,6 +213,8 @@ def suggester(candidates: Iterable[str]) -> Suggester:
     """The index of ``candidates`` (cached for collections that are reused)."""
     if isinstance(candidates, Suggester):
         return candidates
+    if type(candidates) is Pool:
+        return candidates.index()
     if not hasattr(candidates, "__len__"):
         return Suggester(candidates)
     key = id(candidates)

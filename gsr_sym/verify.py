@@ -36,6 +36,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
+from gsr_sym._suggest import Pool
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
 from gsr_sym.compile import PREDICATE_STATES, Problem
 from gsr_sym.delta import Delta, StateChange
@@ -302,9 +303,10 @@ class Verifier:
         self._adders = d.adders
         self._ids = problem.ids
         self._names = problem.names
-        self._id_set = frozenset(problem.ids)
+        # pools that keep their own "did you mean" index: one verifier per scene never rebuilds one
+        self._id_set = Pool(problem.ids)
         self._pddl_set = frozenset(problem.names)
-        self._all_names = self._id_set | self._pddl_set  # one pool, so its suggestion index is built once
+        self._all_names = Pool(self._id_set | self._pddl_set)
         self._types = problem.objects
         self._guard: dict[str, str] = {}
         for a in problem.static:

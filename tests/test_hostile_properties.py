@@ -155,3 +155,31 @@ def test_best_match_is_difflibs_answer(word, pool):
 
     hits = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
     assert best_match(word, pool) == (hits[0] if hits else None)
+
+
+@PROFILE
+@given(word=st.text("abcAB_1é", max_size=8), pool=st.lists(st.text("abcAB_1é", min_size=1, max_size=8), max_size=40))
+def test_bounded_search_is_difflibs_answer(word, pool):
+    """The pool-wide quick_ratio bounds prune exactly: the same answer as difflib over the pool
+    (and over the lowered pool, mapped back to the original the Suggester keeps)."""
+    import difflib
+
+    from gsr_sym._suggest import _Bounded
+
+    pool = sorted(set(pool))
+    hits = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
+    assert _Bounded(pool).best(word) == (hits[0] if hits else None)
+    lowered = {c.lower(): c for c in pool}
+    hits = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
+    b = _Bounded(list(lowered), lowered)
+    got = b.best(word.lower())
+    assert (b.original[got] if got else None) == (lowered[hits[0]] if hits else None)
+
+
+def test_a_pool_keeps_its_suggester():
+    from gsr_sym._suggest import Pool, closest, suggester
+
+    pools = [Pool({f"red_cube_{i}", f"blue_box_{i}"}) for i in range(20)]
+    first = [suggester(p) for p in pools]
+    assert all(suggester(p) is s for p, s in zip(pools, first))  # 20 pools: none rebuilt
+    assert closest("red_cub_3", pools[3]) == "red_cube_3"
