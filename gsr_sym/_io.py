@@ -190,6 +190,14 @@ def _find_bad(value: Any) -> tuple[str, str]:
     return "(top level)", "refused"  # unreachable: a flag is set only with a marker in place
 
 
+def strict_decoder() -> tuple[json.JSONDecoder, list[bool]]:
+    """A decoder with :func:`loads_json`'s hooks and the flag they raise (``flag[0]``) when a value
+    is refused; its ``scan_once(text, index)`` parses one value at ``index`` (C speed).  A caller
+    that sees the flag set falls back to :func:`loads_json` for the error."""
+    bad = [False]
+    return json.JSONDecoder(**_strict_hooks(bad)), bad
+
+
 def loads_json(text: str | bytes, *, where: str, error: type[GsrError] = GsrError) -> Any:
     """Parse strict JSON; errors name ``where`` (when not empty) and the line and column, or the
     path of the field."""

@@ -21,9 +21,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import IO, Any
 
-from gsr_sym._io import loads_json, max_bytes
+from gsr_sym._io import loads_json, max_bytes, strict_decoder
 from gsr_sym.errors import GsrError, InputError, PlanFormatError, shown
-from gsr_sym.plan_file import MAX_STEPS, PlanFile, load_plan, plan_from_dict
+from gsr_sym.plan_file import MAX_STEPS, PlanFile, inline_key, load_plan, plan_from_dict
 from gsr_sym.scene_graph import Edge
 from gsr_sym.scene_graph import _node_to_dict as _node_dict
 from gsr_sym.verify import PlanReport, Verifier
@@ -77,6 +77,7 @@ class BatchVerifier:
         self.max_bytes = max_bytes
         self._problems: dict = {}
         self._verifiers: dict[int, tuple[Any, Verifier]] = {}
+        self._reader = _LineReader()
 
     def _verifier(self, pf: PlanFile) -> Verifier:
         key = id(pf.problem)
@@ -99,13 +100,16 @@ class BatchVerifier:
         """Verify one plan file."""
         return self._run(shown(str(path)), lambda: load_plan(path, max_steps=self.max_steps, max_bytes=self.max_bytes))
 
-    def obj(self, data: Any, *, source: str, base: Path | None = None, line: int | None = None) -> Outcome:
+    def obj(self, data: Any, *, source: str, base: Path | None = None, line: int | None = None,
+            scene_key: Any = None) -> Outcome:
         """Verify one plan object (already parsed JSON)."""
         return self._run(source, lambda: plan_from_dict(data, base=base, source=source, max_steps=self.max_steps,
-                                                        max_bytes=self.max_bytes, cache=self._problems), line)
+                                                        max_bytes=self.max_bytes, cache=self._problems,
+                                                        scene_key=scene_key), line)
 
     def jsonl(self, stream: IO[bytes], *, name: str = "<stdin>", base: Path | None = None) -> Iterator[Outcome]:
         """Verify every line of a JSON Lines stream, yielding as each line is done (blank lines skipped)."""
+        reader = self._reader
         for number, line in _lines(stream, self.max_bytes if self.max_bytes is not None else max_bytes()):
             source = f"{name}:{number}"
             if isinstance(line, GsrError):
@@ -113,12 +117,101 @@ class BatchVerifier:
                 continue
             if not line.strip():
                 continue
+            fast = reader.read(line)
+            if fast is not None:
+                yield self.obj(fast[0], source=source, base=base, line=number, scene_key=fast[1])
+                continue
             try:
                 data = loads_json(line, where=source, error=PlanFormatError)
             except GsrError as exc:
                 yield Outcome(source, None, None, exc, number)
                 continue
             yield self.obj(data, source=source, base=base, line=number)
+
+
+_WS = json.decoder.WHITESPACE.match  # JSON's whitespace, [ \t\n\r]*
+_scanstring = json.decoder.scanstring
+
+
+class _LineReader:
+    """Reads a plan object's line with the strict parser's C scanner, taking an inline scene from
+    a cache of recent scene texts: a harness streams the same scene under many plans, and the
+    scene is most of the line.  A JSON object's text ends where its braces close, so a cached
+    scene text that the line holds at the scene's position is the whole value there (it was
+    checked when it was first parsed).  Anything unusual (not UTF-8, a duplicate top-level key,
+    a value the strict hooks refuse, a syntax error) returns None, and the caller's full parse
+    reports it as before.  Scenes under :data:`_PREFIX` characters are not cached (their parse is
+    cheap); at most :data:`_SCENES` are kept, the oldest dropped first."""
+
+    _PREFIX = 256
+    _SCENES = 64
+
+    def __init__(self) -> None:
+        decoder, self._bad = strict_decoder()
+        self._scan = decoder.scan_once
+        #: the first _PREFIX characters of a scene text -> [(text, value, cache key)]
+        self._scenes: dict[str, list[tuple[str, dict, Any]]] = {}
+        self._order: list[tuple[str, str]] = []
+
+    def read(self, line: bytes) -> tuple[dict, Any] | None:
+        """(the plan object, its inline scene's cache key or None), or None: parse it the usual way."""
+        try:
+            return self._read(line.decode("utf-8"))
+        except (ValueError, IndexError, StopIteration, RecursionError):  # JSONDecodeError is a ValueError
+            return None
+
+    def _read(self, s: str) -> tuple[dict, Any] | None:
+        scan, bad = self._scan, self._bad
+        bad[0] = False
+        i = _WS(s, 0).end()
+        if s[i] != "{":
+            return None
+        i = _WS(s, i + 1).end()
+        out: dict[str, Any] = {}
+        key = None
+        while True:
+            if s[i] != '"':
+                return None
+            k, i = _scanstring(s, i + 1, True)
+            i = _WS(s, i).end()
+            if s[i] != ":" or k in out:
+                return None
+            i = _WS(s, i + 1).end()
+            if k == "scene" and s[i] == "{":
+                v, i, key = self._scene(s, i)
+            else:
+                v, i = scan(s, i)
+            out[k] = v
+            i = _WS(s, i).end()
+            if s[i] == ",":
+                i = _WS(s, i + 1).end()
+            elif s[i] == "}":
+                break
+            else:
+                return None
+        if _WS(s, i + 1).end() != len(s) or bad[0]:
+            return None
+        return out, key
+
+    def _scene(self, s: str, i: int) -> tuple[dict, int, Any]:
+        prefix = s[i:i + self._PREFIX]
+        for text, value, key in self._scenes.get(prefix, ()):
+            if s.startswith(text, i):
+                return value, i + len(text), key
+        value, j = self._scan(s, i)
+        if self._bad[0] or j - i < self._PREFIX:
+            return value, j, None
+        text = s[i:j]
+        key = inline_key(value)
+        self._scenes.setdefault(prefix, []).insert(0, (text, value, key))
+        self._order.append((prefix, text))
+        if len(self._order) > self._SCENES:
+            old_prefix, old_text = self._order.pop(0)
+            bucket = self._scenes[old_prefix]
+            bucket[:] = [e for e in bucket if e[0] is not old_text]
+            if not bucket:
+                del self._scenes[old_prefix]
+        return value, j, key
 
 
 def _lines(stream: IO[bytes], cap: int) -> Iterator[tuple[int, bytes | GsrError]]:

@@ -57,11 +57,12 @@ def _where(source: str, field: str) -> str:
 
 def plan_from_dict(data: Any, *, base: Path | None = None, source: str = "plan",
                    max_steps: int = MAX_STEPS, max_bytes: int | None = None,
-                   cache: dict | None = None) -> PlanFile:
+                   cache: dict | None = None, scene_key: Any = None) -> PlanFile:
     """Read a plan object (see the module doc).
 
     With ``cache`` (a dict the caller keeps), compiled problems are reused for plans on the
     same domain, scene and goal: a harness verifying many plans compiles each task once.
+    ``scene_key`` is the inline scene's :func:`inline_key` when the caller already has it.
 
     Raises:
         PlanFormatError: naming the field at fault; scene-graph, domain and goal
@@ -122,7 +123,9 @@ def plan_from_dict(data: Any, *, base: Path | None = None, source: str = "plan",
     key = None
     if cache is not None:
         # the name is left out: it only names the PDDL problem, and plans on one task differ in it
-        key = (domain, str(base) if base is not None else None, _scene_key(scene, base), pddl, instruction)
+        key = (domain, str(base) if base is not None else None,
+               scene_key if scene_key is not None and isinstance(scene, dict) else _scene_key(scene, base),
+               pddl, instruction)
         problem = cache.get(key)
         if problem is not None:
             return PlanFile(name, description, problem, tuple(plan), mode, None)
@@ -140,6 +143,11 @@ def _kind(value: Any) -> str:
     if isinstance(value, (list, dict)):
         return f"a {'list' if isinstance(value, list) else 'JSON object'}"
     return shown(json.dumps(value), 60)
+
+
+def inline_key(scene: dict) -> Any:
+    """The cache key of an inline scene graph (what :func:`plan_from_dict` keys compiled problems by)."""
+    return _scene_key(scene, None)
 
 
 def _scene_key(scene: str | dict, base: Path | None) -> Any:

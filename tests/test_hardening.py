@@ -531,3 +531,73 @@ def test_the_report_writer_falls_back_to_to_graph_when_its_fast_graph_text_diffe
     for j in range(8):
         o = batch.obj({"scene": graph.to_dict(), "goal": goal, "plan": random_plan(problem, j, 20)}, source="x")
         assert writer.line(o) == dumps_line(outcome_dict(o))
+
+
+def _stream_lines(batch, text: bytes) -> list[str]:
+    import io
+
+    from gsr_sym.batch import dumps_line, outcome_dict
+
+    return [dumps_line(outcome_dict(o, key="line", value=o.line)) for o in batch.jsonl(io.BytesIO(text))]
+
+
+def test_the_stream_reader_gives_what_the_full_parse_gives_on_tricky_lines(monkeypatch):
+    """The line reader takes a recurring inline scene from its cache of scene texts; every line
+    must come out as it does when each line is parsed whole (errors included): a scene that
+    shares a cached scene's first 256 characters but differs after, whitespace around the scene,
+    a duplicate key inside a scene (first seen) or at the top level, a NaN in the plan, a line
+    that is not UTF-8, a truncated line, trailing data, a scene that is not an object."""
+    import gsr_sym.batch as batch_mod
+    from gsr_sym.batch import BatchVerifier
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    scenes = []
+    for t in range(3):
+        graph = random_scene(300 + t, 25)
+        goal = random_goal(graph, t)
+        scenes.append((graph, goal, compile_graph(graph, goal=goal)))
+    graph, goal, problem = scenes[0]
+    other = graph.to_dict()
+    other["nodes"][-1] = {**other["nodes"][-1], "attributes": {**other["nodes"][-1].get("attributes", {}), "x": 1}}
+    lines = []
+    for j in range(30):
+        g, gl, pr = scenes[j % 3]
+        lines.append(json.dumps({"name": f"p{j}", "scene": g.to_dict(), "goal": gl,
+                                 "plan": random_plan(pr, j, 12, p_valid=0.8)}))
+    scene_text = json.dumps(graph.to_dict())
+    assert scene_text in lines[0]
+    plan_text = json.dumps(random_plan(problem, 5, 8))
+    k = max(i for i, c in enumerate(scene_text) if c.isdigit())
+    same_length = scene_text[:k] + str((int(scene_text[k]) + 1) % 10) + scene_text[k + 1:]
+    lines += [
+        json.dumps({"scene": other, "goal": goal, "plan": ["pick x"]}),           # differs after the prefix
+        '{"scene": ' + same_length + ', "plan": ' + plan_text + "}",             # and of the same length
+        '{ "scene" :\t' + scene_text + ' , "plan": ' + plan_text + " }  ",       # whitespace
+        '{"scene": ' + scene_text[:-1] + ', "nodes": []}, "plan": []}',          # duplicate key in the scene
+        '{"scene": ' + scene_text + ', "plan": [], "plan": ' + plan_text + "}",  # duplicate top-level key
+        '{"scene": ' + scene_text + ', "plan": [NaN]}',
+        '{"scene": ' + scene_text + ', "plan": ' + plan_text,                    # truncated
+        '{"scene": ' + scene_text + ', "plan": []} []',                          # trailing data
+        '{"scene": ' + scene_text + ', "plan": [1' + "0" * 5000 + "]}",          # a huge integer
+        '{"scene": [' + scene_text + '], "plan": []}',
+        '{"scene": "no-such-file.json", "plan": []}',
+        "[]", "{}", '"text"',
+    ]
+    data = ("\n".join(lines) + "\n").encode() + b'{"scene": \xff}\n' + lines[0].encode()
+    got = _stream_lines(BatchVerifier(), data)
+    monkeypatch.setattr(batch_mod._LineReader, "read", lambda self, line: None)  # every line parsed whole
+    want = _stream_lines(BatchVerifier(), data)
+    assert got == want
+    assert sum('"error"' in line for line in got) >= 10
+
+
+def test_the_stream_reader_reuses_a_recurring_scene():
+    from gsr_sym.batch import _LineReader
+    from gsr_sym.random_scenes import random_scene
+
+    text = json.dumps(random_scene(1, 30).to_dict())
+    reader = _LineReader()
+    a = reader.read(('{"scene": ' + text + ', "plan": ["END"]}\n').encode())
+    b = reader.read(('{"plan": ["END"], "scene": ' + text + "}\n").encode())
+    assert a is not None and b is not None and a[0]["scene"] is b[0]["scene"] and a[1] == b[1]
+    assert a[0]["plan"] == b[0]["plan"] == ["END"]
