@@ -15,6 +15,7 @@ else 0.
 
 from __future__ import annotations
 
+import gc
 import json
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
@@ -107,8 +108,21 @@ class BatchVerifier:
                                                         max_bytes=self.max_bytes, cache=self._problems,
                                                         scene_key=scene_key), line)
 
+    #: the cyclic collector's first threshold while a stream runs (CPython's default is 700): each
+    #: plan allocates thousands of short-lived acyclic objects that reference counting frees, and at
+    #: the default the collector's passes over them took a fifth of the time; restored afterwards
+    GC_THRESHOLD = 50_000
+
     def jsonl(self, stream: IO[bytes], *, name: str = "<stdin>", base: Path | None = None) -> Iterator[Outcome]:
         """Verify every line of a JSON Lines stream, yielding as each line is done (blank lines skipped)."""
+        old = gc.get_threshold()
+        gc.set_threshold(max(old[0], self.GC_THRESHOLD), *old[1:])
+        try:
+            yield from self._jsonl(stream, name, base)
+        finally:
+            gc.set_threshold(*old)
+
+    def _jsonl(self, stream: IO[bytes], name: str, base: Path | None) -> Iterator[Outcome]:
         reader = self._reader
         for number, line in _lines(stream, self.max_bytes if self.max_bytes is not None else max_bytes()):
             source = f"{name}:{number}"

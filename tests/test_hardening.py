@@ -601,3 +601,16 @@ def test_the_stream_reader_reuses_a_recurring_scene():
     b = reader.read(('{"plan": ["END"], "scene": ' + text + "}\n").encode())
     assert a is not None and b is not None and a[0]["scene"] is b[0]["scene"] and a[1] == b[1]
     assert a[0]["plan"] == b[0]["plan"] == ["END"]
+
+
+def test_a_stream_restores_the_collectors_threshold():
+    import gc
+    import io
+
+    from gsr_sym.batch import BatchVerifier
+
+    before = gc.get_threshold()
+    stream = BatchVerifier().jsonl(io.BytesIO(b'{"plan": []}\n{"scene": "x.json", "plan": []}\n'))
+    first = next(stream)
+    assert first.error is not None and gc.get_threshold()[0] >= BatchVerifier.GC_THRESHOLD
+    assert len(list(stream)) == 1 and gc.get_threshold() == before
