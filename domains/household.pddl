@@ -3,9 +3,14 @@
 ;; no negative preconditions, quantifiers or conditional effects.
 ;;
 ;; What a thing affords is data of its category, compiled to static facts:
-;;   (support x)        things can be placed on it; the room on top is its type's:
+;;   (support x)        things can be placed on it; the room on top is its category's:
 ;;                      a type under furniture has unlimited room (place-on-surface),
-;;                      any other support holds one thing (place-on needs it clear)
+;;                      a support of capacity 1 holds one thing (place-on needs it clear),
+;;                      a support of capacity N > 1 (a tray) counts what it holds:
+;;                      (level s n) it holds n things, (within s m) it has room for m,
+;;                      over count objects count0 < count1 < ... linked by (succ n m)
+;;                      (place-on-counted, pick-counted, pick-last); every other object
+;;                      is (uncounted x), which pick and place-on need of the support
 ;;   (container x)      things can be placed inside (unlimited number)
 ;;   (fits o c)         o is graspable and no bigger than what c holds (sizes in the taxonomy),
 ;;                      so a bowl goes into a drawer and a cup into a bowl, never the reverse
@@ -18,6 +23,9 @@
 ;; A stove is a furniture-typed support that is switchable; a microwave is a container, a
 ;; support and switchable.  Region nodes (a named area of a support, optionally anchored to an
 ;; object) are supports of type region under furniture: "place on REGION" is place-on-surface.
+;; "place next to X" adds (beside o x) and (beside x o): the scene graph's beside edge.  An
+;; object stands beside at most one other by this action ((apart x): it is beside nothing),
+;; and pick-beside deletes the pair when either end is picked.
 ;; Goals may also say (beside a b) (also nextto) and (under a b): the compiler reads them as
 ;; "a on a region anchored beside / under b, or a and b on one furniture surface" and
 ;; "a on a region beneath b" (docs/household.md#next-to-and-under).
@@ -25,7 +33,7 @@
 (define (domain household)
   (:requirements :strips :typing)
   (:types
-    physical color - object
+    physical color count - object
     furniture fixture movable part - physical
     item box - movable
     drawer lid compartment - part
@@ -66,12 +74,43 @@
     ;; the goal relations (beside a b) and (under a b) are read through these (docs/household.md)
     (anchored ?r - region ?x - physical)
     (beneath ?r - region ?x - physical)
-    (has-color ?x - physical ?c - color))
+    (has-color ?x - physical ?c - color)
+    ;; counted room on top (a support of capacity N > 1); count objects are not scene-graph nodes
+    (uncounted ?s - physical)
+    (level ?s - physical ?n - count)
+    (within ?s - physical ?m - count)
+    (succ ?n - count ?m - count)
+    (zero ?n - count)
+    (positive ?n - count)
+    ;; placed next to each other by place-next-to (both directions), and neither moved since
+    (beside ?a - physical ?b - physical)
+    (apart ?x - physical))
 
   (:action pick
     :parameters (?o - movable ?s - physical)
-    :precondition (and (handempty) (clear ?o) (ontop ?o ?s))
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (uncounted ?s) (apart ?o))
     :effect (and (holding ?o) (clear ?s) (not (ontop ?o ?s)) (not (clear ?o)) (not (handempty))))
+
+  ;; off a support of counted room, something else staying on it
+  (:action pick-counted
+    :parameters (?o - movable ?s - physical ?n - count ?m - count)
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (level ?s ?m) (succ ?n ?m) (positive ?n))
+    :effect (and (holding ?o) (level ?s ?n) (not (level ?s ?m)) (not (ontop ?o ?s)) (not (clear ?o))
+                 (not (handempty))))
+
+  ;; the last thing off a support of counted room: it is clear again
+  (:action pick-last
+    :parameters (?o - movable ?s - physical ?n - count ?m - count)
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (level ?s ?m) (succ ?n ?m) (zero ?n))
+    :effect (and (holding ?o) (clear ?s) (level ?s ?n) (not (level ?s ?m)) (not (ontop ?o ?s)) (not (clear ?o))
+                 (not (handempty))))
+
+  ;; an object placed next to another (or with another placed next to it): the pair is no longer beside
+  (:action pick-beside
+    :parameters (?o - movable ?s - physical ?x - physical)
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (uncounted ?s) (beside ?o ?x))
+    :effect (and (holding ?o) (clear ?s) (apart ?o) (apart ?x) (not (beside ?o ?x)) (not (beside ?x ?o))
+                 (not (ontop ?o ?s)) (not (clear ?o)) (not (handempty))))
 
   (:action pick-out
     :parameters (?o - movable ?c - physical)
@@ -89,8 +128,15 @@
   ;; nothing is put onto what it carries
   (:action place-on
     :parameters (?o - movable ?s - physical)
-    :precondition (and (holding ?o) (support ?s) (clear ?s) (bears ?s ?o))
+    :precondition (and (holding ?o) (support ?s) (clear ?s) (bears ?s ?o) (uncounted ?s))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
+
+  ;; a support of counted room (a tray holds 3): the next count, while it is within the capacity
+  (:action place-on-counted
+    :parameters (?o - movable ?s - physical ?n - count ?m - count)
+    :precondition (and (holding ?o) (support ?s) (bears ?s ?o) (level ?s ?n) (succ ?n ?m) (within ?s ?m))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (level ?s ?m) (not (level ?s ?n)) (not (holding ?o))
+                 (not (clear ?s))))
 
   (:action place-on-box
     :parameters (?o - movable ?s - box)
@@ -102,11 +148,12 @@
     :precondition (and (holding ?o) (fits ?o ?c) (container ?c) (opened ?c) (clear ?c))
     :effect (and (inside ?o ?c) (clear ?o) (handempty) (not (holding ?o)) (not (uncontained ?o))))
 
-  ;; next to X: on the furniture X stands on
+  ;; next to X: on the furniture X stands on, beside X (X beside nothing else so far)
   (:action place-next-to
     :parameters (?o - movable ?x - physical ?s - furniture)
-    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s))
-    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o))))
+    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s) (apart ?x))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (beside ?o ?x) (beside ?x ?o) (not (holding ?o))
+                 (not (apart ?o)) (not (apart ?x))))
 
   (:action open
     :parameters (?x - physical ?u - physical)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from gsr_sym._io import loads_json, max_bytes, strict_decoder
+from gsr_sym.compile import _beside_edge
 from gsr_sym.errors import GsrError, InputError, PlanFormatError, shown
 from gsr_sym.plan_file import MAX_STEPS, PlanFile, inline_key, load_plan, plan_from_dict
 from gsr_sym.scene_graph import Edge
@@ -391,6 +392,7 @@ class _GraphText:
             x = ids[n.id]
             self.nodes.append((x, n, problem.category(x).openable, {n.states: _encode(_node_dict(n))}))
         self.extra: dict[tuple, tuple] = {}
+        self.pairs = "beside" in problem.domain.predicates
         g = problem.graph
         self.meta = f',"meta":{_encode(dict(g.meta))}' if g.meta else ""
 
@@ -429,6 +431,11 @@ class _GraphText:
                 extra.append(hit)
         extra.sort(key=_first)
         parts.extend(t for _, t in extra)
+        if self.pairs:  # placed next to each other (household): to_graph's beside edges, after the rest
+            pairs = sorted({_beside_edge(names[a[1]], names[a[2]]) for a in state if a[0] == "beside"})
+            if pairs:
+                have = set(parts)
+                parts.extend(t for t in map(_edge_json, pairs) if t not in have)
         nodes = []
         for x, n, openable, memo in self.nodes:
             st = frozenset(fluents.get(x, ()))

@@ -9,13 +9,15 @@ node ``id`` / ``category``  object of the category's type (``red_box - box``)
 ``A ontop B`` (B under A)   ``(ontop a b)``
 ``A inside B`` (B contains) ``(inside a b)``
 ``A beside B``              not compiled: observational, dropped when A or B moves
+                            (household: ``place next to`` adds ``(beside a b)``, shown as the edge)
 state open / closed         ``(opened x)`` / ``(closed x)`` (openable objects)
 state on / off              ``(turned-on x)`` / ``(turned-off x)`` (appliances)
 state full/empty/folded/…   ``(full x)`` … (no meta-skill changes them)
 robot holding X / empty     ``(holding x)`` / ``(handempty)``
 colour attribute            ``(has-color x red)``, colours are objects of type color
 parts (drawers, top first)  ``(part-of d cab)``, ``(guard upper lower)``
-(derived, never in the SG)  ``(clear x)``, ``(uncontained x)``
+(derived, never in the SG)  ``(clear x)``, ``(uncontained x)``; household: ``(apart x)``, and for a
+                            support of capacity N > 1 ``(level s countK)`` over count objects
 ==========================  ==============================================
 
 Node ids become PDDL names by lowercasing.  An id that would clash with a
@@ -48,6 +50,8 @@ SG_RELATIONS = ("ontop", "inside")
 REGION_SIDES = ("left_of", "right_of", "in_front_of", "behind", "next_to", "under")
 #: Goal relations that are read through regions (domains with the ``anchored`` predicate).
 GOAL_RELATIONS = {"beside": "beside", "nextto": "beside", "next-to": "beside", "under": "under"}
+#: The count objects of a support with counted room (household: a tray holds 3): count0 … count9.
+COUNTS = tuple(f"count{k}" for k in range(10))
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,6 +149,10 @@ class Problem:
                     edges.append(e)
                     keep.add(atom)
         edges += sorted(Edge(names[a[1]], a[0], names[a[2]]) for a in located.values() if a not in keep)
+        if "beside" in self.domain.predicates:  # placed next to each other (household): one edge per pair
+            have = set(edges)
+            edges += sorted(e for e in {_beside_edge(names[a[1]], names[a[2]]) for a in state if a[0] == "beside"}
+                            if e not in have)
         nodes = []
         fluent_states: dict[str, set[str]] = {}
         for a in state:
@@ -161,6 +169,11 @@ class Problem:
         if not check:  # a state the domain's actions reached from a consistent scene is consistent
             return SceneGraph(tuple(nodes), tuple(edges), holding, self.graph.meta)
         return scene_graph(nodes, edges, holding, meta=self.graph.meta)
+
+
+def _beside_edge(a: str, b: str) -> Edge:
+    """The canonical beside edge of two node ids (sorted, as scene graphs store it)."""
+    return Edge(a, "beside", b) if a <= b else Edge(b, "beside", a)
 
 
 def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None,
@@ -240,6 +253,8 @@ def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None
 def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]) -> dict[str, str]:
     reserved = set(domain.types) | set(domain.predicates) | set(domain.schemas) | set(domain.constants)
     reserved |= _KEYWORDS | set(colors)
+    if "level" in domain.predicates:  # the count objects of counted room (household)
+        reserved |= set(COUNTS)
     ids: dict[str, str] = {}
     taken: dict[str, str] = {}
     for n in graph.nodes:
@@ -292,6 +307,11 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     names = {v: k for k, v in ids.items()}
     objects = {ids[n.id]: cats[n.id].type for n in graph.nodes}
     objects.update({c: "color" for c in colors})
+    # supports with counted room (capacity N > 1; household): count objects count0 … countN
+    counted = {ids[n.id]: cats[n.id].capacity for n in graph.nodes
+               if cats[n.id].capacity and cats[n.id].capacity > 1} if "level" in domain.predicates else {}
+    if counted:
+        objects.update({c: "count" for c in COUNTS[:max(counted.values()) + 1]})
 
     static: set[Atom] = set()
     fluent: set[Atom] = set()
@@ -316,6 +336,23 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         if e.relation == "ontop" and ids[e.target] in contained and not stacks_inside:
             raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
                                f"the {domain.name} domain does not stack things inside containers", where=f"edge '{e}'")
+    if counted:
+        n_on: dict[str, int] = {}
+        for e in graph.edges:
+            if e.relation == "ontop" and ids[e.target] in counted:
+                n_on[ids[e.target]] = n_on.get(ids[e.target], 0) + 1
+        top = max(counted.values())
+        static.add(("zero", COUNTS[0]))
+        for k in range(1, top + 1):
+            static.add(("succ", COUNTS[k - 1], COUNTS[k]))
+            static.add(("positive", COUNTS[k]))
+        for x, cap in counted.items():
+            k = n_on.get(x, 0)
+            if k > cap:
+                raise CompileError(f"{k} things stand on {names[x]}; a {cats[names[x]].name} holds {cap}",
+                                   where=f"node '{names[x]}'")
+            fluent.add(("level", x, COUNTS[k]))
+            static.update(("within", x, COUNTS[m]) for m in range(1, cap + 1))
     held = ids[graph.holding] if graph.holding else None
     if held is not None:
         if not cats[graph.holding].movable:  # type: ignore[index]
@@ -328,6 +365,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
     flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
     packable = "packable" in domain.predicates
+    uncounted, apart = "uncounted" in domain.predicates, "apart" in domain.predicates
     for n in graph.nodes:
         x, cat = ids[n.id], cats[n.id]
         flags = statics_of.get(cat.name)
@@ -337,6 +375,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 + (["packable"] if packable and cat.packable and cat.movable else []))
         for flag in flags:
             static.add((flag, x))
+        if uncounted and x not in counted:
+            static.add(("uncounted", x))
+        if apart:
+            fluent.add(("apart", x))
         if x not in contained:
             fluent.add(("uncontained", x))
         if x != held and (x not in on_top or cat.kind == "furniture"):
@@ -423,4 +465,4 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     return problem.with_goal(goal, instruction) if goal is not None else problem
 
 
-__all__ = ["GOAL_RELATIONS", "PREDICATE_STATES", "Problem", "REGION_SIDES", "STATE_PREDICATES", "compile_graph"]
+__all__ = ["COUNTS", "GOAL_RELATIONS", "PREDICATE_STATES", "Problem", "REGION_SIDES", "STATE_PREDICATES", "compile_graph"]

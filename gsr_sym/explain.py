@@ -84,6 +84,26 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
                 f"({a_noun(types.get(x, '?'))})")
     if p == "fits":  # household: what goes into what, by size
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; it does not fit inside {w(args[1])} ({a_noun(types.get(args[1], '?'))})"
+    if p == "level":  # household: a support of counted room (a tray holds 3)
+        on = sum(1 for a in state if a[0] == "ontop" and a[2] == x)
+        cap = sum(1 for a in state if a[0] == "within" and a[1] == x)
+        if on >= cap:
+            return f"{w(x)} already holds {on} thing{'' if on == 1 else 's'} (its capacity); {verb} needs room on it"
+        return f"{w(x)} holds {on} thing{'' if on == 1 else 's'} on top, not {args[1].removeprefix('count')}"
+    if p == "uncounted":
+        cap = sum(1 for a in state if a[0] == "within" and a[1] == x)
+        return f"{w(x)} is {a_noun(types.get(x, '?'))}, which holds {cap} things on top; {verb} is for a support of one thing"
+    if p == "within":
+        return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things on top"
+    if p in ("succ", "zero", "positive"):
+        return f"({' '.join((p, *args))}) does not hold: the counts do not follow"
+    if p == "apart":  # household: placed next to one other thing at a time
+        partner = next((a[2] for a in state if a[0] == "beside" and a[1] == x), None)
+        if partner is None:
+            return f"{w(x)} is placed next to something"
+        return f"{w(x)} is already beside {w(partner)} (placed next to each other); {verb} needs {w(x)} beside nothing else"
+    if p == "beside":
+        return f"{w(x)} is not beside {w(args[1])}"
     if p == "ontop" and verb in ("place next to", "place-next-to"):
         if args[1].startswith("?"):
             return f"{w(x)} is not standing on anything; place next to needs it on a support"

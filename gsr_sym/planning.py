@@ -204,9 +204,9 @@ def to_command(problem: Problem, action: str) -> str:
     """A ground PDDL action as an action-language command (``(open d2 d1)`` -> ``open d2``)."""
     name, *args = action.strip("()").split()
     ids = [problem.names.get(a, a) for a in args]
-    if name in ("pick", "pick-out"):
+    if name in ("pick", "pick-out", "pick-counted", "pick-last", "pick-beside"):
         return f"pick {ids[0]}"
-    if name in ("place-on-surface", "place-on", "place-on-box"):
+    if name in ("place-on-surface", "place-on", "place-on-box", "place-on-counted"):
         return f"place on {ids[1]}"
     if name == "place-inside":
         return f"place inside {ids[1]}"

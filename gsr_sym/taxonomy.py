@@ -30,7 +30,8 @@ class Category:
     openable: bool
     packable: bool
     switchable: bool
-    #: things it holds on top: None is unlimited (furniture), 1 an item support; 0 when no support
+    #: things it holds on top: None is unlimited (furniture), 1 or more an item support (a plate 1,
+    #: a tray 3); 0 when no support
     capacity: int | None = 0
     #: how big it is (1 small ... 5 huge); 0 when the taxonomy does not say
     size: int = 0
@@ -122,18 +123,21 @@ def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: st
         capacity: int | None = (None if furniture else 1) if sup else 0
     elif sup == UNLIMITED:
         capacity = None
-    elif isinstance(sup, int) and sup >= 1:
+    elif isinstance(sup, int) and not isinstance(sup, bool) and sup >= 1:
         capacity = sup
     else:
         raise TaxonomyError(f"'support' is true, false, a capacity (1, 2, …) or '{UNLIMITED}'", where=where)
     if capacity is None and not furniture:
         raise TaxonomyError("a support with unlimited room must be a type under 'furniture'", where=where)
-    if capacity is not None and capacity > 1:
-        raise TaxonomyError(f"a support capacity of {capacity}: only 1 and '{UNLIMITED}' are compiled "
-                            "(docs/household.md#capacity)", where=where)
-    if capacity == 1 and furniture:
+    if capacity is not None and furniture:
         raise TaxonomyError("a type under 'furniture' has unlimited room on top; give support "
                             f"'{UNLIMITED}' or move the type", where=where)
+    if capacity is not None and capacity > 9:
+        raise TaxonomyError(f"a support capacity of {capacity}: a counted capacity is at most 9 "
+                            f"(give '{UNLIMITED}' for more; docs/household.md#capacity)", where=where)
+    if capacity is not None and capacity > 1 and kind == "box":
+        raise TaxonomyError(f"a support capacity of {capacity}: a box (its lid) holds one thing on top "
+                            "(docs/household.md#capacity)", where=where)
     sizes = {}
     for key in ("size", "holds"):
         v = entry.get(key, 0)

@@ -32,13 +32,14 @@ at the first failure.
 from __future__ import annotations
 
 import enum
+import itertools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from gsr_sym._suggest import Pool
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
-from gsr_sym.compile import PREDICATE_STATES, Problem
+from gsr_sym.compile import PREDICATE_STATES, Problem, _beside_edge
 from gsr_sym.delta import Delta, StateChange
 from gsr_sym.explain import a_noun as _a
 from gsr_sym.explain import blocked_by, explain
@@ -334,6 +335,11 @@ class Verifier:
             self._goal_sign[atom] = self._goal_sign.get(atom, 0) + (1 if pos else -1)
         self._fast: dict[str, _Fast | None] = {}
         self._initial_where: _Where | None = None  # built by the first verify()
+        # household: supports with counted room (a tray holds 3) and objects placed next to each
+        # other; their commands ground to schemas with parameters the command does not name
+        self._counted = frozenset(a[1] for a in problem.static if a[0] == "within")
+        self._pairs = "pick-beside" in self._schemas
+        self._by_type: dict[str, tuple[str, ...]] = {}
 
     # -- grounding ------------------------------------------------------------
     def _grounded(self, name: str, args: tuple[str, ...]) -> Grounded:
@@ -361,11 +367,73 @@ class Verifier:
                                 f"{name} needs {_a(t)} object there")
         return Grounded(schema, args, pre, add, delete)
 
-    def _pick(self, x: str, loc: Atom | None) -> Grounded:
-        """``pick X`` where X's ontop/inside atom is ``loc``: out of its container, or off its support."""
+    def _pick(self, x: str, loc: Atom | None, state: "State | set[Atom] | None" = None) -> Grounded:
+        """``pick X`` where X's ontop/inside atom is ``loc``: out of its container, or off its support
+        (household, with ``state``: off a support of counted room, or apart from what it was placed
+        next to)."""
         if loc is not None and loc[0] == "inside":
             return self._grounded("pick-out", (x, loc[2]))
+        if loc is not None and state is not None:
+            s = loc[2]
+            if s in self._counted:
+                return self._fill((("pick-counted", (x, s, None, None)), ("pick-last", (x, s, None, None))), state)
+            if self._pairs and ("apart", x) not in state:
+                return self._fill((("pick-beside", (x, s, None)),), state)
         return self._grounded("pick", (x, loc[2] if loc else "?s"))
+
+    def _typed(self, t: str) -> tuple[str, ...]:
+        """The problem's objects of type ``t`` (its subtypes included), in the problem's order."""
+        hit = self._by_type.get(t)
+        if hit is None:
+            d = self.problem.domain
+            hit = self._by_type[t] = tuple(x for x, xt in self._types.items() if d.is_subtype(xt, t))
+        return hit
+
+    def _fill(self, options: Sequence[tuple[str, tuple[str | None, ...]]], state: "State | set[Atom]") -> Grounded:
+        """The first of ``options`` (schema name, arguments with None for each parameter the
+        command does not name) whose parameters can be filled so that every precondition holds,
+        filled with the first objects (in the problem's order) that do.  When none can, the
+        filling with the fewest unmet static preconditions, then the fewest unmet ones, so that
+        the report says what the state lacks (a full tray) rather than that the kind is wrong."""
+        statics = self._statics
+        best: tuple[tuple[int, int], Grounded] | None = None
+        for name, args in options:
+            schema = self._schemas[name]
+            free = [i for i, a in enumerate(args) if a is None]
+            pools = [self._typed(schema.params[i][1]) for i in free]
+            # a precondition on one free parameter (the rest bound) narrows it to what holds now
+            binding = {pv: args[k] for k, (pv, _) in enumerate(schema.params) if args[k] is not None}
+            narrowed = []
+            for i, pool in zip(free, pools):
+                var = schema.params[i][0]
+                tests = [a for a in schema.pre if var in a[1:] and all(
+                    v == var or not v.startswith("?") or v in binding for v in a[1:])]
+                keep = pool
+                for a in tests:
+                    keep = tuple(c for c in keep if (a[0], *(c if v == var else binding.get(v, v) for v in a[1:]))
+                                 in state)
+                narrowed.append(keep)
+            for combo in itertools.product(*narrowed):
+                full = list(args)
+                for i, c in zip(free, combo):
+                    full[i] = c
+                g = self._grounded(name, tuple(full))  # type: ignore[arg-type]
+                if g.type_error is None and g.pre <= state:
+                    return g
+            for combo in itertools.product(*pools):
+                full = list(args)
+                for i, c in zip(free, combo):
+                    full[i] = c
+                g = self._grounded(name, tuple(full))  # type: ignore[arg-type]
+                unmet = [a for a in g.pre if a not in state]
+                score = (sum(1 for a in unmet if a[0] in statics), len(unmet))
+                if best is None or score < best[0]:
+                    best = (score, g)
+        if best is None:  # a parameter no object fits (no count objects): the placeholders say so
+            name, args = options[0]
+            schema = self._schemas[name]
+            return self._grounded(name, tuple(a if a is not None else schema.params[i][0] for i, a in enumerate(args)))
+        return best[1]
 
     def _holding_change(self, before: str | None, after: str | None) -> tuple[str | None, str | None] | None:
         """ΔSG's gripper change in graph ids, None when the gripper holds the same."""
@@ -388,7 +456,7 @@ class Verifier:
         d = self.problem.domain
         t = self._types[x]
         if verb == "pick":
-            return self._pick(x, where.loc.get(x))
+            return self._pick(x, where.loc.get(x), state)
         if verb == "place_next_to":
             o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
             loc = where.loc.get(x)
@@ -404,6 +472,8 @@ class Verifier:
                 return self._grounded("place-on-surface", (o, x))
             if d.is_subtype(t, "box"):
                 return self._grounded("place-on-box", (o, x))
+            if x in self._counted:
+                return self._fill((("place-on-counted", (o, x, None, None)),), state)
             return self._grounded("place-on", (o, x))
         if verb == "open":
             return self._grounded("open", (x, self._guard.get(x, x)))
@@ -423,6 +493,8 @@ class Verifier:
         if cmd.held is not None and held is None:
             return None
         verb = cmd.verb
+        if (verb == "pick" and (self._counted or self._pairs)) or x in self._counted:
+            return None  # its grounding depends on level or beside atoms: the general path
         if verb == "pick":
             kind = _PICK
             name = "pick"
@@ -640,6 +712,11 @@ class Verifier:
         w = self._word
         added_edges = tuple(sorted(Edge(w(a[1]), a[0], w(a[2])) for a in add if a[0] in ("ontop", "inside")))
         removed_edges = tuple(sorted(Edge(w(a[1]), a[0], w(a[2])) for a in removed if a[0] in ("ontop", "inside")))
+        if self._pairs:  # placed next to each other (household): the beside edge, once per pair
+            added_edges = tuple(sorted({*added_edges, *(_beside_edge(w(a[1]), w(a[2])) for a in add
+                                                        if a[0] == "beside")}))
+            removed_edges = tuple(sorted({*removed_edges, *(_beside_edge(w(a[1]), w(a[2])) for a in removed
+                                                            if a[0] == "beside")}))
         changes: dict[str, tuple[list[str], list[str]]] = {}
         for a in removed:
             word = PREDICATE_STATES.get(a[0])

@@ -79,7 +79,8 @@ class _Fail(Exception):
 
 
 #: PDDL action -> (skill, how its arguments map)
-SKILLS = {"pick": "pick", "pick-out": "pick", "place-on-surface": "place_on", "place-on": "place_on",
+SKILLS = {"pick": "pick", "pick-out": "pick", "pick-counted": "pick", "pick-last": "pick", "pick-beside": "pick",
+          "place-on-surface": "place_on", "place-on": "place_on", "place-on-counted": "place_on",
           "place-on-box": "place_on", "place-inside": "place_inside", "open": "open", "close": "close",
           "turn-on": "turn_on", "turn-off": "turn_off"}
 
