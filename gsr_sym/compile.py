@@ -194,7 +194,7 @@ def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None
     types = [t for _, t in pred.params] if pred is not None else []
     args = []
     for i, x in enumerate(e.items[1:]):
-        keep = not isinstance(x, str) or (i < len(types) and types[i] == "color")
+        keep = not isinstance(x, str) or (i < len(types) and types[i] in ("color", "count"))
         args.append(x if keep else low.get(x, x))
     return SExpr((head, *args), e.line)
 

@@ -37,17 +37,19 @@ def _kitchen():
 def test_the_domain_types_and_the_taxonomy_agree():
     bundle = resolve_domain("household")
     tax, dom = bundle.taxonomy, bundle.domain
-    leaves = set(dom.leaf_types) - {"color"}
+    leaves = set(dom.leaf_types) - {"color", "count"}
     assert leaves == set(tax.categories)                  # every category is a leaf type, and back
     for c in tax.categories.values():
         assert c.movable == dom.is_subtype(c.type, "movable")
         assert (c.capacity is None) == (c.kind == "furniture")   # unlimited room is furniture, and only it
+        assert c.capacity is None or 0 <= c.capacity <= 9
         if c.kind == "box":
             assert c.openable and c.container and c.capacity == 1
     cats = tax.categories
     assert cats["stove"].switchable and cats["stove"].support and cats["stove"].capacity is None
     assert cats["toaster"].movable and cats["toaster"].switchable   # small appliances are graspable
     assert cats["bowl"].container and cats["bowl"].capacity == 1 and cats["plate"].capacity == 1
+    assert cats["tray"].capacity == 3 and cats["cutting_board"].capacity == 2   # numbers: counted room
     assert cats["bowl"].fits_inside(cats["drawer"]) and cats["can"].fits_inside(cats["bowl"])
     assert not cats["drawer"].fits_inside(cats["bowl"]) and not cats["bowl"].fits_inside(cats["bowl"])
     assert cats["bag"].fits_inside(cats["car"])           # containers into containers
@@ -56,7 +58,7 @@ def test_the_domain_types_and_the_taxonomy_agree():
 @pytest.mark.parametrize("entry, message", [
     ({"graspable": True, "support": "unlimited"}, "graspable is true, but its type is not under 'movable'"),
     ({"support": 1}, "a type under 'furniture' has unlimited room on top"),
-    ({"support": 3}, "a support capacity of 3: only 1 and 'unlimited' are compiled"),
+    ({"support": 3}, "a type under 'furniture' has unlimited room on top"),
     ({"support": "lots"}, "'support' is true, false, a capacity"),
     ({"support": "unlimited", "holds": 2}, "'holds' is for containers"),
     ({"support": "unlimited", "wheels": 4}, "unknown flag(s) ['wheels']"),
@@ -153,7 +155,7 @@ def test_place_next_to_is_a_meta_skill_of_the_domain():
         gsr = Verifier(compile_graph(scene_graph.load("problems/examples/stack_chairs.scene.json"), "gsr"))
         assert gsr.verify(["pick yellow_chair", "place next to blue_chair"]).steps[1].error.value == "unknown_action"
     r = v.verify(["pick can_1", "(place-next-to can_1 plate_1 table)"])
-    assert r.valid and r.steps[1].delta.added_edges[0].target == "table"
+    assert r.valid and [str(e) for e in r.steps[1].delta.added_edges] == ["can_1 beside plate_1", "can_1 ontop table"]
     r = v.verify(["pick can_1", "(place-next-to can_1 drawer_1 table)"])
     assert r.steps[1].error.value == "missing_step"
     assert r.steps[1].message == "drawer_1 is not on table; place next to puts things on the support of drawer_1"

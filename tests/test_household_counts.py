@@ -1,0 +1,240 @@
+"""The household domain's numeric capacities (a tray holds 3) and `place next to` as a beside edge.
+
+Capacities are counted with count objects (``(level tray_1 count2)``) that the command never names:
+the verifier fills them.  ``place next to X`` adds a beside pair that a pick of either end deletes.
+Both must agree with unified-planning's reading of the same PDDL (the differential test at the end).
+"""
+
+import itertools
+import json
+import random
+
+import pytest
+
+from gsr_sym import Verifier, compile_graph, scene_graph
+from gsr_sym.errors import CompileError, TaxonomyError
+from gsr_sym.planning import solve
+from gsr_sym.resources import resolve_domain
+from gsr_sym.taxonomy import taxonomy_from_dict
+
+
+def _graph(nodes, edges, holding=None):
+    return scene_graph.from_dict({"nodes": [{"id": i, "category": c} for i, c in nodes], "edges": edges,
+                                  "robot": {"holding": holding}})
+
+
+def _trays():
+    return _graph([("table", "table"), ("tray_1", "tray"), ("board_1", "cutting_board"), ("plate_1", "plate"),
+                   ("cup_1", "cup"), ("cup_2", "cup"), ("cup_3", "cup"), ("cup_4", "cup"), ("mug_1", "mug")],
+                  [["tray_1", "ontop", "table"], ["board_1", "ontop", "table"], ["plate_1", "ontop", "table"],
+                   ["cup_1", "ontop", "table"], ["cup_2", "ontop", "table"], ["cup_3", "ontop", "table"],
+                   ["cup_4", "ontop", "table"], ["mug_1", "ontop", "board_1"]])
+
+
+def test_a_tray_of_capacity_3_takes_3_and_refuses_the_4th():
+    p = compile_graph(_trays(), "household")
+    assert ("level", "tray_1", "count0") in p.init and ("level", "board_1", "count1") in p.init
+    assert {a for a in p.static if a[0] == "within" and a[1] == "tray_1"} == {
+        ("within", "tray_1", f"count{k}") for k in (1, 2, 3)}
+    v = Verifier(p)
+    plan = [s for k in (1, 2, 3, 4) for s in (f"pick cup_{k}", "place on tray_1")]
+    r = v.verify(plan)
+    assert [s.valid for s in r.steps] == [True] * 7 + [False]
+    assert r.steps[5].action == "(place-on-counted cup_3 tray_1 count2 count3)"   # the counts are filled in
+    bad = r.steps[7]
+    assert bad.error.value == "wrong_order"     # the tray had room before it was filled
+    assert bad.message == "tray_1 already holds 3 things (its capacity); place on needs room on it"
+    # in the scene graph's words only: the count atoms are neither edges nor states
+    assert [str(e) for e in r.steps[5].delta.added_edges] == ["cup_3 ontop tray_1"] and not r.steps[5].delta.states
+    g = r.final_graph
+    assert {n.id for n in g.nodes} == {n.id for n in p.graph.nodes} and all(not n.states for n in g.nodes)
+    assert sorted(str(e) for e in g.edges if e.target == "tray_1") == [f"cup_{k} ontop tray_1" for k in (1, 2, 3)]
+
+
+def test_a_tray_already_full_in_the_scene_is_missing_a_step_and_a_pick_frees_a_slot():
+    g = _graph([("table", "table"), ("tray_1", "tray"), ("cup_1", "cup"), ("cup_2", "cup"), ("cup_3", "cup"),
+                ("cup_4", "cup")],
+               [["tray_1", "ontop", "table"], ["cup_1", "ontop", "tray_1"], ["cup_2", "ontop", "tray_1"],
+                ["cup_3", "ontop", "tray_1"], ["cup_4", "ontop", "table"]])
+    v = Verifier(compile_graph(g, "household"))
+    step = v.verify(["pick cup_4", "place on tray_1"]).steps[1]
+    assert (step.error.value, step.message) == (
+        "missing_step", "tray_1 already holds 3 things (its capacity); place on needs room on it")
+    r = v.verify(["pick cup_1", "place on table", "pick cup_4", "place on tray_1"])
+    assert r.valid and r.steps[0].action == "(pick-counted cup_1 tray_1 count2 count3)"
+    assert r.steps[3].action == "(place-on-counted cup_4 tray_1 count2 count3)"
+    # the tray can be picked only once nothing is on it: the last pick makes it clear again
+    step = v.verify(["pick tray_1"]).steps[0]
+    assert step.error.value == "missing_step" and step.message == (
+        "cup_1, cup_2, cup_3 are on top of tray_1; pick needs nothing on it")
+    empty = [s for k in (1, 2, 3) for s in (f"pick cup_{k}", "place on table")] + ["pick tray_1"]
+    r = v.verify(empty)
+    assert r.valid and r.steps[4].action == "(pick-last cup_3 tray_1 count0 count1)"
+
+
+def test_capacities_are_numbers_in_the_taxonomy():
+    bundle = resolve_domain("household")
+    data = json.loads(bundle.path.with_name("household.taxonomy.json").read_text())
+    assert data["categories"]["tray"]["support"] == 3 and data["categories"]["plate"]["support"] == 1
+    for cat, cap, message in [("tray", 12, "a counted capacity is at most 9"),
+                              ("box", 2, "a box (its lid) holds one thing on top"),
+                              ("shelf", 4, "a type under 'furniture' has unlimited room on top")]:
+        bad = json.loads(json.dumps(data))
+        bad["categories"][cat]["support"] = cap
+        with pytest.raises(TaxonomyError, match=f"categories.{cat}") as exc:
+            taxonomy_from_dict(bad, bundle.domain)
+        assert message in str(exc.value)
+    g = _graph([("table", "table"), ("board_1", "cutting_board"), ("cup_1", "cup"), ("cup_2", "cup"),
+                ("cup_3", "cup")],
+               [["board_1", "ontop", "table"], ["cup_1", "ontop", "board_1"], ["cup_2", "ontop", "board_1"],
+                ["cup_3", "ontop", "board_1"]])
+    with pytest.raises(CompileError, match="3 things stand on board_1; a cutting_board holds 2"):
+        compile_graph(g, "household")
+
+
+def test_a_node_named_like_a_count_object_is_renamed():
+    g = _graph([("table", "table"), ("tray_1", "tray"), ("count1", "cup")], [["count1", "ontop", "table"],
+                                                                           ["tray_1", "ontop", "table"]])
+    p = compile_graph(g, "household")
+    assert p.ids["count1"] == "count1_obj" and p.objects["count1"] == "count"
+    assert Verifier(p).verify(["pick count1", "place on tray_1"]).valid
+
+
+@pytest.mark.parametrize("planner", ["fast-downward", "pyperplan"])
+def test_planners_solve_a_task_that_needs_a_capacity_of_2(planner):
+    goal = "(and (ontop cup_1 board_1) (ontop cup_2 board_1) (ontop board_1 tray_1))"
+    g = _trays()
+    if planner == "pyperplan":  # a blind search: a smaller scene
+        g = _graph([(n.id, n.category) for n in g.nodes if n.id not in ("cup_3", "cup_4", "plate_1")],
+                   [[e.source, e.relation, e.target] for e in g.edges if e.source not in ("cup_3", "cup_4", "plate_1")])
+    p = compile_graph(g, "household", goal=goal)
+    res = solve(p, planner)
+    assert res.solved
+    r = Verifier(p).verify([*res.commands, "END"])
+    assert r.success
+    # the mug had to leave the board first: it holds two things
+    assert res.commands.index("pick mug_1") < max(i for i, c in enumerate(res.commands) if c == "place on board_1")
+
+
+def _kitchen():
+    return _graph([("table", "table"), ("counter_1", "counter"), ("plate_1", "plate"), ("cup_1", "cup"),
+                   ("cup_2", "cup"), ("bowl_1", "bowl")],
+                  [["plate_1", "ontop", "table"], ["cup_1", "ontop", "counter_1"], ["cup_2", "ontop", "counter_1"],
+                   ["bowl_1", "ontop", "counter_1"]])
+
+
+def test_place_next_to_adds_a_beside_edge_and_a_pick_removes_it():
+    p = compile_graph(_kitchen(), "household", goal="(nextto cup_1 plate_1)")
+    v = Verifier(p)
+    r = v.verify(["pick cup_1", "place next to plate_1"])
+    assert r.success
+    step = r.steps[1]
+    assert [str(e) for e in step.delta.added_edges] == ["cup_1 beside plate_1", "cup_1 ontop table"]
+    edges = {str(e) for e in r.final_graph.edges}
+    assert {"cup_1 beside plate_1", "cup_1 ontop table", "plate_1 ontop table"} <= edges
+    # either end picked: the pair is no longer beside (the plate here, the cup below)
+    r = v.verify(["pick cup_1", "place next to plate_1", "pick plate_1"])
+    assert r.valid and r.steps[2].action == "(pick-beside plate_1 table_obj cup_1)"
+    assert [str(e) for e in r.steps[2].delta.removed_edges] == ["cup_1 beside plate_1", "plate_1 ontop table"]
+    assert not any(e.relation == "beside" for e in r.final_graph.edges)
+    r = v.verify(["pick cup_1", "place next to plate_1", "pick cup_1", "place next to plate_1"])
+    assert r.valid and [str(e) for e in r.steps[2].delta.removed_edges] == ["cup_1 beside plate_1",
+                                                                           "cup_1 ontop table"]
+    # one thing beside another at a time
+    step = v.verify(["pick cup_1", "place next to plate_1", "pick cup_2", "place next to plate_1"]).steps[3]
+    assert (step.error.value, step.message) == (
+        "wrong_order", "plate_1 is already beside cup_1 (placed next to each other); "
+        "place next to needs plate_1 beside nothing else")
+    assert v.verify(["pick cup_1", "place next to plate_1", "pick cup_2", "place next to cup_1"]).steps[3].error
+
+
+def test_a_nextto_goal_plans_and_the_plan_shows_the_beside_edge():
+    p = compile_graph(_kitchen(), "household", goal="(and (nextto cup_1 plate_1) (not (ontop cup_1 counter_1)))")
+    res = solve(p, "fast-downward")
+    assert res.solved
+    r = Verifier(p).verify([*res.commands, "END"])
+    assert r.success
+    ground = compile_graph(_kitchen(), "household", goal="(beside bowl_1 plate_1)")
+    r = Verifier(ground).verify(["pick bowl_1", "(place-next-to bowl_1 plate_1 table)"])
+    assert r.success and r.final_graph.edges[-1] == scene_graph.Edge("bowl_1", "beside", "plate_1")
+
+
+def test_the_gsr_domain_has_no_counts_and_no_beside_fluent():
+    p = compile_graph(scene_graph.load("problems/examples/stack_chairs.scene.json"), "gsr")
+    assert not any(a[0] in ("level", "apart", "uncounted", "beside") for a in p.init)
+    assert "count" not in set(p.objects.values())
+
+
+# -- against unified-planning's simulator ---------------------------------------------------------------
+
+up = pytest.importorskip("unified_planning")
+
+#: The schemas a household command can ground to, with the position of the command's object.
+VERB_SCHEMAS = {"pick": (("pick", 0), ("pick-out", 0), ("pick-counted", 0), ("pick-last", 0), ("pick-beside", 0)),
+                "place_on": (("place-on-surface", 1), ("place-on", 1), ("place-on-box", 1), ("place-on-counted", 1)),
+                "place_next_to": (("place-next-to", 1),), "place_inside": (("place-inside", 1),)}
+VERBS = ("pick", "place on", "place next to", "place inside")
+
+
+def _up_atoms(state):
+    values: dict = {}
+    cur = state
+    while cur is not None:
+        for k, val in cur._values.items():
+            values.setdefault(k, val)
+        cur = cur._father
+    return frozenset((fe.fluent().name, *(str(a.object().name) for a in fe.args))
+                     for fe, val in values.items() if val.is_true())
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_household_steps_agree_with_unified_planning(seed):
+    import unified_planning.shortcuts as ups
+    from unified_planning.io import PDDLReader
+    from unified_planning.plans import ActionInstance
+
+    from gsr_sym.actions import Command
+
+    ups.get_environment().credits_stream = None
+    rng = random.Random(seed)
+    graph = _graph([("table", "table"), ("counter_1", "counter"), ("tray_1", "tray"), ("board_1", "cutting_board"),
+                    ("plate_1", "plate"), ("bowl_1", "bowl"), ("cup_1", "cup"), ("cup_2", "cup"), ("can_1", "can")],
+                   [["tray_1", "ontop", "table"], ["board_1", "ontop", "counter_1"], ["plate_1", "ontop", "table"],
+                    ["bowl_1", "ontop", "counter_1"], ["cup_1", "ontop", "tray_1"], ["cup_2", "ontop", "table"],
+                    ["can_1", "ontop", "board_1"]])
+    p = compile_graph(graph, "household")
+    prob = PDDLReader().parse_problem_string(p.bundle.path.read_text(encoding="utf-8"), p.to_pddl())
+    sim = ups.SequentialSimulator(prob, name="sequential_simulator")
+    objects = {o.name: o for o in prob.all_objects}
+    v = Verifier(p)
+    ups_state = sim.get_initial_state()
+    state = p.init
+    ids = [n.id for n in graph.nodes]
+    candidates = [f"{verb} {x}" for verb in VERBS for x in ids]
+    valid = 0
+    for _ in range(40):
+        order = candidates[:]
+        rng.shuffle(order)
+        text = next((c for c in order if v.step(state, c).report.valid), order[0]) if rng.random() < 0.7 else order[0]
+        res = v.step(state, text)
+        rep = res.report
+        if rep.valid:
+            name, *args = rep.action.strip("()").split()
+            inst = ActionInstance(prob.action(name), [objects[a] for a in args])
+            assert sim.is_applicable(ups_state, inst), (text, rep.action)
+            ups_state = sim.apply(ups_state, inst)
+            valid += 1
+        else:  # invalid for us: every schema the verb can mean, under every binding, is inapplicable for UP
+            cmd = v.parse(text).command
+            assert isinstance(cmd, Command)
+            target = p.ids[cmd.args[0]]
+            for name, pos in VERB_SCHEMAS[cmd.verb]:
+                act = prob.action(name)
+                pools = [[objects[target]] if k == pos else list(objects.values()) for k in range(len(act.parameters))]
+                pools = [[o for o in pool if prm.type.is_compatible(o.type)] for pool, prm in zip(pools, act.parameters)]
+                for combo in itertools.product(*pools):
+                    assert not sim.is_applicable(ups_state, ActionInstance(act, combo)), (text, name, combo)
+        state = res.state
+        assert state == _up_atoms(ups_state), (text, sorted(state ^ _up_atoms(ups_state)))
+        assert Verifier(p).problem.to_graph(state) is not None   # a consistent scene graph after every step
+    assert valid >= 15
