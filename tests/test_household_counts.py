@@ -165,6 +165,39 @@ def test_the_gsr_domain_has_no_counts_and_no_beside_fluent():
     assert "count" not in set(p.objects.values())
 
 
+def _walk(p, seed, n, verbs=("pick", "place on", "place next to", "place inside")):
+    """A random plan of ``n`` commands, 70 % applicable where the plan has got to."""
+    rng = random.Random(seed)
+    v = Verifier(p)
+    candidates = [f"{verb} {x.id}" for verb in verbs for x in p.graph.nodes]
+    state, plan = p.init, []
+    for _ in range(n):
+        order = candidates[:]
+        rng.shuffle(order)
+        text = next((c for c in order if v.step(state, c).report.valid), order[0]) if rng.random() < 0.7 else order[0]
+        state = v.step(state, text).state
+        plan.append(text)
+    return plan
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_plan_loop_reports_what_step_by_step_checking_reports(seed):
+    """verify()'s fast path must not take the commands whose grounding depends on counts or pairs."""
+    p = compile_graph(_trays(), "household", goal="(and (ontop cup_1 tray_1) (beside cup_2 plate_1))")
+    v = Verifier(p)
+    plan = _walk(p, seed, 40)
+    plan += plan[:20]
+    for _ in range(2):
+        report = v.verify(plan)
+        state, seen = p.init, set(p.init)
+        for i, text in enumerate(plan):
+            res = v.step(state, text, index=i, seen=frozenset(seen))
+            assert report.steps[i] == res.report, (seed, i, text)
+            state = res.state
+            seen |= res.added
+        assert report.final_state == state
+
+
 # -- against unified-planning's simulator ---------------------------------------------------------------
 
 up = pytest.importorskip("unified_planning")
