@@ -198,6 +198,19 @@ def test_the_plan_loop_reports_what_step_by_step_checking_reports(seed):
         assert report.final_state == state
 
 
+def test_the_report_writer_writes_beside_pairs_as_to_graph_does():
+    from gsr_sym.batch import ReportWriter, _GraphText
+
+    p = compile_graph(_kitchen(), "household")
+    gt, writer = _GraphText(p), ReportWriter()
+    pairs = 0
+    for seed in range(4):
+        report = Verifier(p).verify(_walk(p, seed, 30))
+        pairs += any(e.relation == "beside" for e in report.final_graph.edges)
+        assert gt(report.final_state) == writer._graph_json(report.final_graph)
+    assert pairs
+
+
 # -- against unified-planning's simulator ---------------------------------------------------------------
 
 up = pytest.importorskip("unified_planning")
