@@ -101,11 +101,11 @@ def taxonomy_from_dict(data: dict, domain: Domain, *, source: str = "<string>") 
             raise TaxonomyError(f"domain '{domain.name}' has no type '{name}'", where=where)
         anc = domain.ancestors(name)
         kind = next((k for k in _KINDS if k in anc), "physical")
-        cats[name] = _category(name, entry, kind, anc, where)
+        cats[name] = _category(name, entry, kind, anc, where, counts="level" in domain.predicates)
     return Taxonomy(cats, tuple(colors), source)
 
 
-def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: str) -> Category:
+def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: str, *, counts: bool) -> Category:
     """One entry.  The gsr taxonomy has only the four flags (the rest follows from the type); a
     household entry says what it affords (graspable, switchable, support capacity, sizes), and
     the type must agree, since the verifier picks the place action by type."""
@@ -129,9 +129,12 @@ def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: st
         raise TaxonomyError(f"'support' is true, false, a capacity (1, 2, …) or '{UNLIMITED}'", where=where)
     if capacity is None and not furniture:
         raise TaxonomyError("a support with unlimited room must be a type under 'furniture'", where=where)
-    if capacity is not None and furniture:
+    if capacity and furniture:
         raise TaxonomyError("a type under 'furniture' has unlimited room on top; give support "
                             f"'{UNLIMITED}' or move the type", where=where)
+    if capacity and capacity > 1 and not counts:
+        raise TaxonomyError(f"a support capacity of {capacity}: this domain has no count of things on top "
+                            f"(no 'level' predicate); give 1 or '{UNLIMITED}'", where=where)
     if capacity is not None and capacity > 9:
         raise TaxonomyError(f"a support capacity of {capacity}: a counted capacity is at most 9 "
                             f"(give '{UNLIMITED}' for more; docs/household.md#capacity)", where=where)

@@ -337,7 +337,8 @@ class Verifier:
         self._initial_where: _Where | None = None  # built by the first verify()
         # household: supports with counted room (a tray holds 3) and objects placed next to each
         # other; their commands ground to schemas with parameters the command does not name
-        self._counted = frozenset(a[1] for a in problem.static if a[0] == "within")
+        self._counted = frozenset(a[1] for a in problem.static if a[0] == "within") \
+            if "within" in d.predicates else frozenset()
         self._pairs = "pick-beside" in self._schemas
         self._by_type: dict[str, tuple[str, ...]] = {}
 

@@ -84,6 +84,12 @@ def test_capacities_are_numbers_in_the_taxonomy():
         with pytest.raises(TaxonomyError, match=f"categories.{cat}") as exc:
             taxonomy_from_dict(bad, bundle.domain)
         assert message in str(exc.value)
+    gsr = resolve_domain("gsr")
+    data = json.loads(gsr.path.with_name("gsr.taxonomy.json").read_text())
+    item = next(c for c, e in data["categories"].items() if e.get("support") and gsr.taxonomy.categories[c].kind == "item")
+    data["categories"][item]["support"] = 2
+    with pytest.raises(TaxonomyError, match="this domain has no count of things on top"):
+        taxonomy_from_dict(data, gsr.domain)      # the gsr domain keeps one thing per item support
     g = _graph([("table", "table"), ("board_1", "cutting_board"), ("cup_1", "cup"), ("cup_2", "cup"),
                 ("cup_3", "cup")],
                [["board_1", "ontop", "table"], ["cup_1", "ontop", "board_1"], ["cup_2", "ontop", "board_1"],
