@@ -4,13 +4,13 @@
 ;;
 ;; What a thing affords is data of its category, compiled to static facts:
 ;;   (support x)        things can be placed on it; the room on top is its category's:
-;;                      a type under furniture has unlimited room (place-on-surface),
-;;                      a support of capacity 1 holds one thing (place-on needs it clear),
-;;                      a support of capacity N > 1 (a tray) counts what it holds:
-;;                      (level s n) it holds n things, (within s m) it has room for m,
-;;                      over count objects count0 < count1 < ... linked by (succ n m)
-;;                      (place-on-counted, pick-counted, pick-last); every other object
-;;                      is (uncounted x), which pick and place-on need of the support
+;;                      furniture has unlimited room (place-on-surface) or a count,
+;;                      an item support of capacity 1 holds one thing (place-on needs it clear),
+;;                      one of capacity N > 1 (a tray holds 3), like counted furniture (a
+;;                      shelf holds 4), counts what it holds: (level s n) it holds n things,
+;;                      (within s m) it has room for m, over count objects count0 < count1 <
+;;                      ... linked by (succ n m) (the -counted actions, pick-last); every other
+;;                      object is (uncounted x), which the uncounted actions need of the support
 ;;   (container x)      things can be placed inside (unlimited number)
 ;;   (fits o c)         o is graspable and no bigger than what c holds (sizes in the taxonomy),
 ;;                      so a bowl goes into a drawer and a cup into a bowl, never the reverse
@@ -94,14 +94,14 @@
   ;; off a support of counted room, something else staying on it
   (:action pick-counted
     :parameters (?o - movable ?s - physical ?n - count ?m - count)
-    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (level ?s ?m) (succ ?n ?m) (positive ?n))
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (apart ?o) (level ?s ?m) (succ ?n ?m) (positive ?n))
     :effect (and (holding ?o) (level ?s ?n) (not (level ?s ?m)) (not (ontop ?o ?s)) (not (clear ?o))
                  (not (handempty))))
 
   ;; the last thing off a support of counted room: it is clear again
   (:action pick-last
     :parameters (?o - movable ?s - physical ?n - count ?m - count)
-    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (level ?s ?m) (succ ?n ?m) (zero ?n))
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (apart ?o) (level ?s ?m) (succ ?n ?m) (zero ?n))
     :effect (and (holding ?o) (clear ?s) (level ?s ?n) (not (level ?s ?m)) (not (ontop ?o ?s)) (not (clear ?o))
                  (not (handempty))))
 
@@ -112,16 +112,29 @@
     :effect (and (holding ?o) (clear ?s) (apart ?o) (apart ?x) (not (beside ?o ?x)) (not (beside ?x ?o))
                  (not (ontop ?o ?s)) (not (clear ?o)) (not (handempty))))
 
+  ;; the same off counted furniture (a shelf holds 4; furniture stays clear)
+  (:action pick-beside-counted
+    :parameters (?o - movable ?s - furniture ?x - physical ?n - count ?m - count)
+    :precondition (and (handempty) (clear ?o) (ontop ?o ?s) (beside ?o ?x) (level ?s ?m) (succ ?n ?m))
+    :effect (and (holding ?o) (apart ?o) (apart ?x) (level ?s ?n) (not (level ?s ?m)) (not (beside ?o ?x))
+                 (not (beside ?x ?o)) (not (ontop ?o ?s)) (not (clear ?o)) (not (handempty))))
+
   (:action pick-out
     :parameters (?o - movable ?c - physical)
     :precondition (and (handempty) (clear ?o) (inside ?o ?c) (opened ?c))
     :effect (and (holding ?o) (uncontained ?o) (not (inside ?o ?c)) (not (clear ?o)) (not (handempty))))
 
-  ;; unlimited room: a table, a shelf, a stove, a region of a table
+  ;; unlimited room: a table, a stove, a region of a table
   (:action place-on-surface
     :parameters (?o - movable ?s - furniture)
-    :precondition (and (holding ?o) (support ?s))
+    :precondition (and (holding ?o) (support ?s) (uncounted ?s))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o))))
+
+  ;; counted furniture (a shelf holds 4): the next count, within the capacity; furniture stays clear
+  (:action place-on-surface-counted
+    :parameters (?o - movable ?s - furniture ?n - count ?m - count)
+    :precondition (and (holding ?o) (support ?s) (level ?s ?n) (succ ?n ?m) (within ?s ?m))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (level ?s ?m) (not (level ?s ?n)) (not (holding ?o))))
 
   ;; a support that holds one thing: a plate, a bowl, a book; it bears things no bigger than
   ;; itself, so a stack may stand inside a container (a tray of food in the fridge) and still
@@ -151,9 +164,16 @@
   ;; next to X: on the furniture X stands on, beside X (X beside nothing else so far)
   (:action place-next-to
     :parameters (?o - movable ?x - physical ?s - furniture)
-    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s) (apart ?x))
+    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s) (uncounted ?s) (apart ?x))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (beside ?o ?x) (beside ?x ?o) (not (holding ?o))
                  (not (apart ?o)) (not (apart ?x))))
+
+  ;; the same onto counted furniture (a shelf holds 4)
+  (:action place-next-to-counted
+    :parameters (?o - movable ?x - physical ?s - furniture ?n - count ?m - count)
+    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s) (apart ?x) (level ?s ?n) (succ ?n ?m) (within ?s ?m))
+    :effect (and (ontop ?o ?s) (clear ?o) (handempty) (beside ?o ?x) (beside ?x ?o) (level ?s ?m)
+                 (not (level ?s ?n)) (not (holding ?o)) (not (apart ?o)) (not (apart ?x))))
 
   (:action open
     :parameters (?x - physical ?u - physical)

@@ -307,9 +307,11 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     names = {v: k for k, v in ids.items()}
     objects = {ids[n.id]: cats[n.id].type for n in graph.nodes}
     objects.update({c: "color" for c in colors})
-    # supports with counted room (capacity N > 1; household): count objects count0 … countN
-    counted = {ids[n.id]: cats[n.id].capacity for n in graph.nodes
-               if cats[n.id].capacity and cats[n.id].capacity > 1} if "level" in domain.predicates else {}
+    # supports with counted room (household: an item support of capacity N > 1, furniture with a
+    # capacity): count objects count0 … countN
+    counted = {ids[n.id]: c.capacity for n in graph.nodes
+               if (c := cats[n.id]).capacity and (c.capacity > 1 or c.kind == "furniture")} \
+        if "level" in domain.predicates else {}
     if counted:
         objects.update({c: "count" for c in COUNTS[:max(counted.values()) + 1]})
 

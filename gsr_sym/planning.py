@@ -204,9 +204,9 @@ def to_command(problem: Problem, action: str) -> str:
     """A ground PDDL action as an action-language command (``(open d2 d1)`` -> ``open d2``)."""
     name, *args = action.strip("()").split()
     ids = [problem.names.get(a, a) for a in args]
-    if name in ("pick", "pick-out", "pick-counted", "pick-last", "pick-beside"):
+    if name in ("pick", "pick-out", "pick-counted", "pick-last", "pick-beside", "pick-beside-counted"):
         return f"pick {ids[0]}"
-    if name in ("place-on-surface", "place-on", "place-on-box", "place-on-counted"):
+    if name in ("place-on-surface", "place-on-surface-counted", "place-on", "place-on-box", "place-on-counted"):
         return f"place on {ids[1]}"
     if name == "place-inside":
         return f"place inside {ids[1]}"
@@ -214,7 +214,7 @@ def to_command(problem: Problem, action: str) -> str:
         return f"{name} {ids[0]}"
     if name in ("turn-on", "turn-off"):
         return f"{name.replace('-', ' ')} {ids[0]}"
-    if name == "place-next-to" and "place_next_to" in _verb_text():  # once the action language reads it
+    if name in ("place-next-to", "place-next-to-counted") and "place_next_to" in _verb_text():  # once the action language reads it
         return f"place next to {ids[1]}"
     return action  # the verifier reads a ground PDDL action as it is
 

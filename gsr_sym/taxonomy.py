@@ -129,7 +129,7 @@ def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: st
         raise TaxonomyError(f"'support' is true, false, a capacity (1, 2, …) or '{UNLIMITED}'", where=where)
     if capacity is None and not furniture:
         raise TaxonomyError("a support with unlimited room must be a type under 'furniture'", where=where)
-    if capacity and furniture:
+    if capacity and furniture and not counts:
         raise TaxonomyError("a type under 'furniture' has unlimited room on top; give support "
                             f"'{UNLIMITED}' or move the type", where=where)
     if capacity and capacity > 1 and not counts:

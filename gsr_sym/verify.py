@@ -376,9 +376,12 @@ class Verifier:
             return self._grounded("pick-out", (x, loc[2]))
         if loc is not None and state is not None:
             s = loc[2]
+            paired = self._pairs and ("apart", x) not in state
             if s in self._counted:
+                if paired:
+                    return self._fill((("pick-beside-counted", (x, s, None, None, None)),), state)
                 return self._fill((("pick-counted", (x, s, None, None)), ("pick-last", (x, s, None, None))), state)
-            if self._pairs and ("apart", x) not in state:
+            if paired:
                 return self._fill((("pick-beside", (x, s, None)),), state)
         return self._grounded("pick", (x, loc[2] if loc else "?s"))
 
@@ -397,39 +400,39 @@ class Verifier:
         filling with the fewest unmet static preconditions, then the fewest unmet ones, so that
         the report says what the state lacks (a full tray) rather than that the kind is wrong."""
         statics = self._statics
-        best: tuple[tuple[int, int], Grounded] | None = None
+        tried = []
         for name, args in options:
             schema = self._schemas[name]
             free = [i for i, a in enumerate(args) if a is None]
-            pools = [self._typed(schema.params[i][1]) for i in free]
-            # a precondition on one free parameter (the rest bound) narrows it to what holds now
             binding = {pv: args[k] for k, (pv, _) in enumerate(schema.params) if args[k] is not None}
-            narrowed = []
-            for i, pool in zip(free, pools):
-                var = schema.params[i][0]
-                tests = [a for a in schema.pre if var in a[1:] and all(
-                    v == var or not v.startswith("?") or v in binding for v in a[1:])]
-                keep = pool
-                for a in tests:
-                    keep = tuple(c for c in keep if (a[0], *(c if v == var else binding.get(v, v) for v in a[1:]))
-                                 in state)
-                narrowed.append(keep)
+            pools, narrowed = [], []
+            for i in free:
+                var, typ = schema.params[i]
+                pool = self._typed(typ)
+                # a precondition on this parameter alone (the others bound) keeps what holds now
+                for a in schema.pre:
+                    if var in a[1:] and all(v == var or not v.startswith("?") or v in binding for v in a[1:]):
+                        pool_keep = tuple(c for c in pool if (a[0], *(c if v == var else binding.get(v, v)
+                                                                      for v in a[1:])) in state)
+                        pool = pool_keep
+                pools.append(self._typed(typ))
+                narrowed.append(pool)
             for combo in itertools.product(*narrowed):
-                full = list(args)
-                for i, c in zip(free, combo):
-                    full[i] = c
-                g = self._grounded(name, tuple(full))  # type: ignore[arg-type]
+                g = self._grounded(name, _with(args, free, combo))
                 if g.type_error is None and g.pre <= state:
                     return g
-            for combo in itertools.product(*pools):
-                full = list(args)
-                for i, c in zip(free, combo):
-                    full[i] = c
-                g = self._grounded(name, tuple(full))  # type: ignore[arg-type]
+            tried.append((name, args, free, pools, narrowed))
+        best: tuple[tuple[int, int], Grounded] | None = None
+        for name, args, free, pools, narrowed in tried:  # nothing fits: the nearest miss, what holds now first
+            ordered = [(*near, *(c for c in pool if c not in near)) for pool, near in zip(pools, narrowed)]
+            for combo in itertools.product(*ordered):
+                g = self._grounded(name, _with(args, free, combo))
                 unmet = [a for a in g.pre if a not in state]
                 score = (sum(1 for a in unmet if a[0] in statics), len(unmet))
                 if best is None or score < best[0]:
                     best = (score, g)
+                    if score == (0, 1):  # one fluent precondition short: none can be nearer
+                        return g
         if best is None:  # a parameter no object fits (no count objects): the placeholders say so
             name, args = options[0]
             schema = self._schemas[name]
@@ -462,7 +465,10 @@ class Verifier:
             o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
             loc = where.loc.get(x)
             # next to X: onto the support X stands on
-            return self._grounded("place-next-to", (o, x, loc[2] if loc and loc[0] == "ontop" else "?s"))
+            s = loc[2] if loc and loc[0] == "ontop" else "?s"
+            if s in self._counted:
+                return self._fill((("place-next-to-counted", (o, x, s, None, None)),), state)
+            return self._grounded("place-next-to", (o, x, s))
         if verb in ("place_on", "place_inside"):
             # "place X on Y" names the object to place: the action is about X even when
             # the gripper holds something else (step() then reports (holding x) unmet)
@@ -470,6 +476,8 @@ class Verifier:
             if verb == "place_inside":
                 return self._grounded("place-inside", (o, x))
             if d.is_subtype(t, "furniture"):
+                if x in self._counted:
+                    return self._fill((("place-on-surface-counted", (o, x, None, None)),), state)
                 return self._grounded("place-on-surface", (o, x))
             if d.is_subtype(t, "box"):
                 return self._grounded("place-on-box", (o, x))
@@ -847,6 +855,14 @@ class Verifier:
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
         return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
+
+
+def _with(args: tuple[str | None, ...], free: list[int], combo: tuple[str, ...]) -> tuple[str, ...]:
+    """``args`` with ``combo`` at the ``free`` positions."""
+    full = list(args)
+    for i, c in zip(free, combo):
+        full[i] = c
+    return tuple(full)  # type: ignore[arg-type]
 
 
 _GROUNDERS: dict[Schema, Any] = {}

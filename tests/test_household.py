@@ -41,7 +41,7 @@ def test_the_domain_types_and_the_taxonomy_agree():
     assert leaves == set(tax.categories)                  # every category is a leaf type, and back
     for c in tax.categories.values():
         assert c.movable == dom.is_subtype(c.type, "movable")
-        assert (c.capacity is None) == (c.kind == "furniture")   # unlimited room is furniture, and only it
+        assert c.capacity is not None or c.kind == "furniture"   # unlimited room is furniture's only
         assert c.capacity is None or 0 <= c.capacity <= 9
         if c.kind == "box":
             assert c.openable and c.container and c.capacity == 1
@@ -50,6 +50,7 @@ def test_the_domain_types_and_the_taxonomy_agree():
     assert cats["toaster"].movable and cats["toaster"].switchable   # small appliances are graspable
     assert cats["bowl"].container and cats["bowl"].capacity == 1 and cats["plate"].capacity == 1
     assert cats["tray"].capacity == 3 and cats["cutting_board"].capacity == 2   # numbers: counted room
+    assert cats["shelf"].capacity == 4 and cats["table"].capacity is None
     assert cats["bowl"].fits_inside(cats["drawer"]) and cats["can"].fits_inside(cats["bowl"])
     assert not cats["drawer"].fits_inside(cats["bowl"]) and not cats["bowl"].fits_inside(cats["bowl"])
     assert cats["bag"].fits_inside(cats["car"])           # containers into containers
@@ -57,8 +58,7 @@ def test_the_domain_types_and_the_taxonomy_agree():
 
 @pytest.mark.parametrize("entry, message", [
     ({"graspable": True, "support": "unlimited"}, "graspable is true, but its type is not under 'movable'"),
-    ({"support": 1}, "a type under 'furniture' has unlimited room on top"),
-    ({"support": 3}, "a type under 'furniture' has unlimited room on top"),
+    ({"support": 10}, "a support capacity of 10: a counted capacity is at most 9"),
     ({"support": "lots"}, "'support' is true, false, a capacity"),
     ({"support": "unlimited", "holds": 2}, "'holds' is for containers"),
     ({"support": "unlimited", "wheels": 4}, "unknown flag(s) ['wheels']"),

@@ -77,8 +77,7 @@ def test_capacities_are_numbers_in_the_taxonomy():
     data = json.loads(bundle.path.with_name("household.taxonomy.json").read_text())
     assert data["categories"]["tray"]["support"] == 3 and data["categories"]["plate"]["support"] == 1
     for cat, cap, message in [("tray", 12, "a counted capacity is at most 9"),
-                              ("box", 2, "a box (its lid) holds one thing on top"),
-                              ("shelf", 4, "a type under 'furniture' has unlimited room on top")]:
+                              ("box", 2, "a box (its lid) holds one thing on top")]:
         bad = json.loads(json.dumps(data))
         bad["categories"][cat]["support"] = cap
         with pytest.raises(TaxonomyError, match=f"categories.{cat}") as exc:
@@ -96,6 +95,26 @@ def test_capacities_are_numbers_in_the_taxonomy():
                 ["cup_3", "ontop", "board_1"]])
     with pytest.raises(CompileError, match="3 things stand on board_1; a cutting_board holds 2"):
         compile_graph(g, "household")
+
+
+def test_a_shelf_of_capacity_4_counts_what_is_placed_on_it_and_next_to_things_on_it():
+    g = _graph([("table", "table"), ("shelf_1", "shelf"), *((f"book_{k}", "book") for k in range(1, 6))],
+               [["book_1", "ontop", "shelf_1"], *([f"book_{k}", "ontop", "table"] for k in range(2, 6))])
+    p = compile_graph(g, "household", goal="(beside book_2 book_1)")
+    assert ("level", "shelf_1", "count1") in p.init and ("clear", "shelf_1") in p.init   # furniture stays clear
+    v = Verifier(p)
+    r = v.verify(["pick book_2", "place next to book_1", "pick book_3", "place on shelf_1", "pick book_4",
+                  "place on shelf_1", "pick book_5", "place on shelf_1"])
+    assert [s.valid for s in r.steps] == [True] * 7 + [False]
+    assert r.steps[1].action == "(place-next-to-counted book_2 book_1 shelf_1 count1 count2)"
+    assert r.steps[3].action == "(place-on-surface-counted book_3 shelf_1 count2 count3)"
+    assert r.steps[7].message == "shelf_1 already holds 4 things (its capacity); place on needs room on it"
+    r = v.verify(["pick book_2", "place next to book_1", "pick book_1", "place on table"])
+    assert r.valid and r.steps[2].action == "(pick-beside-counted book_1 shelf_1 book_2 count1 count2)"
+    assert [str(e) for e in r.steps[2].delta.removed_edges] == ["book_1 beside book_2", "book_1 ontop shelf_1"]
+    res = solve(p.with_goal("(and (ontop book_2 shelf_1) (ontop book_3 shelf_1) (ontop book_4 shelf_1) "
+                            "(ontop book_5 shelf_1))"), "fast-downward")
+    assert res.solved and "pick book_1" in res.commands      # four on the shelf: book_1 had to leave
 
 
 def test_a_node_named_like_a_count_object_is_renamed():
@@ -186,7 +205,7 @@ def _walk(p, seed, n, verbs=("pick", "place on", "place next to", "place inside"
     return plan
 
 
-@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("seed", range(8))
 def test_the_plan_loop_reports_what_step_by_step_checking_reports(seed):
     """verify()'s fast path must not take the commands whose grounding depends on counts or pairs."""
     p = compile_graph(_trays(), "household", goal="(and (ontop cup_1 tray_1) (beside cup_2 plate_1))")
@@ -222,9 +241,12 @@ def test_the_report_writer_writes_beside_pairs_as_to_graph_does():
 up = pytest.importorskip("unified_planning")
 
 #: The schemas a household command can ground to, with the position of the command's object.
-VERB_SCHEMAS = {"pick": (("pick", 0), ("pick-out", 0), ("pick-counted", 0), ("pick-last", 0), ("pick-beside", 0)),
-                "place_on": (("place-on-surface", 1), ("place-on", 1), ("place-on-box", 1), ("place-on-counted", 1)),
-                "place_next_to": (("place-next-to", 1),), "place_inside": (("place-inside", 1),)}
+VERB_SCHEMAS = {"pick": (("pick", 0), ("pick-out", 0), ("pick-counted", 0), ("pick-last", 0), ("pick-beside", 0),
+                         ("pick-beside-counted", 0)),
+                "place_on": (("place-on-surface", 1), ("place-on-surface-counted", 1), ("place-on", 1),
+                             ("place-on-box", 1), ("place-on-counted", 1)),
+                "place_next_to": (("place-next-to", 1), ("place-next-to-counted", 1)),
+                "place_inside": (("place-inside", 1),)}
 VERBS = ("pick", "place on", "place next to", "place inside")
 
 
@@ -239,7 +261,7 @@ def _up_atoms(state):
                      for fe, val in values.items() if val.is_true())
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(8))
 def test_household_steps_agree_with_unified_planning(seed):
     import unified_planning.shortcuts as ups
     from unified_planning.io import PDDLReader
@@ -250,9 +272,10 @@ def test_household_steps_agree_with_unified_planning(seed):
     ups.get_environment().credits_stream = None
     rng = random.Random(seed)
     graph = _graph([("table", "table"), ("counter_1", "counter"), ("tray_1", "tray"), ("board_1", "cutting_board"),
-                    ("plate_1", "plate"), ("bowl_1", "bowl"), ("cup_1", "cup"), ("cup_2", "cup"), ("can_1", "can")],
-                   [["tray_1", "ontop", "table"], ["board_1", "ontop", "counter_1"], ["plate_1", "ontop", "table"],
-                    ["bowl_1", "ontop", "counter_1"], ["cup_1", "ontop", "tray_1"], ["cup_2", "ontop", "table"],
+                    ("shelf_1", "shelf"), ("plate_1", "plate"), ("bowl_1", "bowl"), ("cup_1", "cup"), ("cup_2", "cup"),
+                    ("can_1", "can")],
+                   [["tray_1", "ontop", "table"], ["board_1", "ontop", "counter_1"], ["plate_1", "ontop", "shelf_1"],
+                    ["bowl_1", "ontop", "counter_1"], ["cup_1", "ontop", "tray_1"], ["cup_2", "ontop", "shelf_1"],
                     ["can_1", "ontop", "board_1"]])
     p = compile_graph(graph, "household")
     prob = PDDLReader().parse_problem_string(p.bundle.path.read_text(encoding="utf-8"), p.to_pddl())
@@ -284,7 +307,11 @@ def test_household_steps_agree_with_unified_planning(seed):
                 act = prob.action(name)
                 pools = [[objects[target]] if k == pos else list(objects.values()) for k in range(len(act.parameters))]
                 pools = [[o for o in pool if prm.type.is_compatible(o.type)] for pool, prm in zip(pools, act.parameters)]
+                schema = p.domain.schemas[name]
                 for combo in itertools.product(*pools):
+                    pre = schema.ground(tuple(o.name for o in combo))[0]
+                    if any(a[0] in p.domain.static_predicates and a not in state for a in pre):
+                        continue  # a static fact it lacks (the states agree, statics included): not UP's work
                     assert not sim.is_applicable(ups_state, ActionInstance(act, combo)), (text, name, combo)
         state = res.state
         assert state == _up_atoms(ups_state), (text, sorted(state ^ _up_atoms(ups_state)))
