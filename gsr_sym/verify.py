@@ -408,15 +408,14 @@ class Verifier:
             pools, narrowed = [], []
             for i in free:
                 var, typ = schema.params[i]
-                pool = self._typed(typ)
+                pool = near = self._typed(typ)
                 # a precondition on this parameter alone (the others bound) keeps what holds now
                 for a in schema.pre:
                     if var in a[1:] and all(v == var or not v.startswith("?") or v in binding for v in a[1:]):
-                        pool_keep = tuple(c for c in pool if (a[0], *(c if v == var else binding.get(v, v)
-                                                                      for v in a[1:])) in state)
-                        pool = pool_keep
-                pools.append(self._typed(typ))
-                narrowed.append(pool)
+                        near = tuple(c for c in near if (a[0], *(c if v == var else binding.get(v, v)
+                                                                 for v in a[1:])) in state)
+                pools.append(pool)
+                narrowed.append(near)
             for combo in itertools.product(*narrowed):
                 g = self._grounded(name, _with(args, free, combo))
                 if g.type_error is None and g.pre <= state:
