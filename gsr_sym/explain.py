@@ -87,12 +87,13 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
     if p == "level":  # household: a support of counted room (a tray holds 3)
         on = sum(1 for a in state if a[0] == "ontop" and a[2] == x)
         cap = sum(1 for a in state if a[0] == "within" and a[1] == x)
-        if on >= cap:
+        if on >= cap and not verb.startswith("pick"):
             return f"{w(x)} already holds {on} thing{'' if on == 1 else 's'} (its capacity); {verb} needs room on it"
         return f"{w(x)} holds {on} thing{'' if on == 1 else 's'} on top, not {args[1].removeprefix('count')}"
     if p == "uncounted":
         cap = sum(1 for a in state if a[0] == "within" and a[1] == x)
-        return f"{w(x)} is {a_noun(types.get(x, '?'))}, which holds {cap} things on top; {verb} is for a support of one thing"
+        return (f"{w(x)} is {a_noun(types.get(x, '?'))}, which counts what stands on it (it holds {cap}); "
+                f"{verb} is for a support that does not count")
     if p == "within":
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things on top"
     if p in ("succ", "zero", "positive"):

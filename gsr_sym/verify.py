@@ -307,7 +307,11 @@ class Verifier:
         # pools that keep their own "did you mean" index: one verifier per scene never rebuilds one
         self._id_set = Pool(problem.ids)
         self._pddl_set = frozenset(problem.names)
-        self._all_names = Pool(self._id_set | self._pddl_set)
+        # a ground PDDL action may also name count objects (household: a tray's level), never a command
+        names = self._id_set | self._pddl_set
+        if "level" in d.predicates:
+            names |= {x for x, t in problem.objects.items() if t == "count"}
+        self._all_names = Pool(names)
         self._types = problem.objects
         self._guard: dict[str, str] = {}
         for a in problem.static:

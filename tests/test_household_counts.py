@@ -67,6 +67,12 @@ def test_a_tray_already_full_in_the_scene_is_missing_a_step_and_a_pick_frees_a_s
     step = v.verify(["pick tray_1"]).steps[0]
     assert step.error.value == "missing_step" and step.message == (
         "cup_1, cup_2, cup_3 are on top of tray_1; pick needs nothing on it")
+    # a plan may write the ground action, count objects included (as a planner prints it)
+    assert v.verify(["pick cup_4", "(place-on-counted cup_4 tray_1 count3 count4)"]).steps[1].error.value == \
+        "hallucination"                                         # no such count: the tray holds 3
+    step = v.verify(["(pick-counted cup_1 tray_1 count1 count2)"]).steps[0]
+    assert (step.error.value, step.message) == ("missing_step", "tray_1 holds 3 things on top, not 2")
+    assert v.verify(["(pick-counted cup_1 tray_1 count2 count3)"]).valid
     empty = [s for k in (1, 2, 3) for s in (f"pick cup_{k}", "place on table")] + ["pick tray_1"]
     r = v.verify(empty)
     assert r.valid and r.steps[4].action == "(pick-last cup_3 tray_1 count0 count1)"
