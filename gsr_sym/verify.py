@@ -39,7 +39,7 @@ from typing import Any, NamedTuple
 
 from gsr_sym._suggest import Pool
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
-from gsr_sym.compile import PREDICATE_STATES, Problem, _beside_edge
+from gsr_sym.compile import PREDICATE_STATES, SG_RELATIONS, Problem, _beside_edge
 from gsr_sym.delta import Delta, StateChange
 from gsr_sym.explain import a_noun as _a
 from gsr_sym.explain import blocked_by, explain
@@ -251,16 +251,25 @@ class _Fast:
         self.fixed: Grounded | None = None
 
 
+#: predicates whose atoms the scene graph, the ΔSG or the gripper show
+_VISIBLE = frozenset((*SG_RELATIONS, *PREDICATE_STATES, "holding", "handempty", "beside"))
+
+
 class _Applied:
     """A ground action applied in full: its sets, ΔSG, the change to the goal count and to
     the where-index, precomputed for the plan loop.  The ΔSG's holding change assumes the
     gripper held ``held_before``, which is why the held object is part of a record's key."""
 
-    __slots__ = ("ok", "pre", "add", "delete", "text", "delta", "moved", "net_sat", "loc_set", "loc_del",
+    __slots__ = ("ok", "pre", "add", "fresh", "delete", "text", "delta", "moved", "net_sat", "loc_set", "loc_del",
                  "held_after")
 
     def __init__(self, g: Grounded, held_before: str | None, v: "Verifier") -> None:
         self.pre, self.add, self.delete, self.text = g.pre, g.add, g.delete, g.text
+        #: the adds that must be new for the record to describe the step: those the scene graph,
+        #: the gripper or the goal count can see (re-adding a true ``clear`` changes nothing of
+        #: them: a pick from a table that stays clear keeps the fast path)
+        sign = v._goal_sign
+        self.fresh = frozenset(a for a in g.add if a[0] in _VISIBLE or a in sign)
         self.ok = g.type_error is None and not g.placeholders and bool(g.add or g.delete)
         held_after = held_before
         for a in g.delete:
@@ -277,7 +286,6 @@ class _Applied:
         #: (only those with beside edges in the scene matter for ΔSG: an edge changes through its ends)
         self.moved = tuple(o for o in {a[1]: None for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside")}
                            if o in v._beside)
-        sign = v._goal_sign
         self.net_sat = sum(sign.get(a, 0) for a in g.add) - sum(sign.get(a, 0) for a in g.delete)
         if self.ok:
             added_edges, removed_edges, states = v._edges_and_states(g.add, g.delete)
@@ -824,7 +832,7 @@ class Verifier:
                         rec = f.by.get((at, held))
                         if rec is None:
                             rec = self._record(f, at, held)
-                        if rec.ok and rec.pre <= state and rec.add.isdisjoint(state) and rec.delete <= state:
+                        if rec.ok and rec.pre <= state and rec.fresh.isdisjoint(state) and rec.delete <= state:
                             state.difference_update(rec.delete)
                             state.update(rec.add)
                             seen.update(rec.add)
