@@ -288,6 +288,7 @@ class ReportWriter:
 
     def __init__(self, limit: int = 1 << 14, graphs: int = 512) -> None:
         self._deltas: dict[int, tuple] = {}
+        self._ok: dict[int, tuple] = {}
         self._texts: dict[int, tuple] = {}
         self._limit = limit
         self._graph_limit = graphs
@@ -313,22 +314,41 @@ class ReportWriter:
         """One step's JSON (the keys in ``StepReport.to_dict``'s order).  Its ΔSG's JSON is
         memoised by identity: the verifier reuses one ΔSG object per ground action."""
         delta = s.delta
+        if s.valid and s.message == "ok" and s.error is None and s.suggestion is None and not s.unmet:
+            # a valid step's body but its index and progress, memoised by its ΔSG (the fast path
+            # reuses one ΔSG, command and action object per ground action)
+            ok = self._ok.get(id(delta))
+            t, cmd, act = s.text, s.command, s.action
+            if ok is None or ok[0] is not delta or ok[1] is not cmd or ok[2] is not act or ok[3] != t:
+                ok = (delta, cmd, act, t, self._body(s))
+                if len(self._ok) < self._limit * 4:
+                    self._ok[id(delta)] = ok
+            prog = s.progress
+            return (f'{{"index":{s.index},{ok[4]}'
+                    f'"progress":{float.__repr__(prog) if type(prog) is float else _dump(prog)},'
+                    f'"satisfied":{"true" if s.satisfied else "false"}}}')
+        prog = s.progress
+        return (f'{{"index":{s.index},{self._body(s)}'
+                f'"progress":{float.__repr__(prog) if type(prog) is float else _dump(prog)},'
+                f'"satisfied":{"true" if s.satisfied else "false"}}}')
+
+    def _body(self, s) -> str:
+        """A step's JSON from "text" to "delta" (with the comma after it)."""
+        delta = s.delta
         hit = self._deltas.get(id(delta))
         if hit is None or hit[0] is not delta:
             hit = (delta, _encode(delta.to_dict()))
             if len(self._deltas) < self._limit * 4:
                 self._deltas[id(delta)] = hit
-        err, t, cmd, act, sug, prog = s.error, s.text, s.command, s.action, s.suggestion, s.progress
+        err, t, cmd, act, sug = s.error, s.text, s.command, s.action, s.suggestion
         unmet = _encode([{"atom": u.atom, "sentence": u.sentence, "kind": u.kind.value} for u in s.unmet]) \
             if s.unmet else "[]"
         js = _string  # the C encoder json.dumps uses for text; _dump for anything else
-        return (f'{{"index":{s.index},"text":{js(t) if type(t) is str else _dump(t)},'
+        return (f'"text":{js(t) if type(t) is str else _dump(t)},'
                 f'"command":{"null" if cmd is None else js(cmd)},"action":{"null" if act is None else js(act)},'
                 f'"valid":{"true" if s.valid else "false"},"checked":{"true" if s.checked else "false"},'
                 f'"error":{"null" if err is None else js(err.value)},"message":{js(s.message)},'
-                f'"suggestion":{"null" if sug is None else js(sug)},"unmet":{unmet},"delta":{hit[1]},'
-                f'"progress":{float.__repr__(prog) if type(prog) is float else _dump(prog)},'
-                f'"satisfied":{"true" if s.satisfied else "false"}}}')
+                f'"suggestion":{"null" if sug is None else js(sug)},"unmet":{unmet},"delta":{hit[1]},')
 
     def _graph(self, r: PlanReport) -> str:
         p = r.problem
@@ -409,8 +429,115 @@ class _GraphText:
         self.pairs = "beside" in problem.domain.predicates
         g = problem.graph
         self.meta = f',"meta":{_encode(dict(g.meta))}' if g.meta else ""
+        # the initial state, to write a state as its difference from it (:meth:`__call__`)
+        init = self.init = frozenset(problem.init)
+        self.edge_atoms = frozenset(data for is_beside, data, _ in self.edges if not is_beside)
+        located0: dict[str, tuple] = {}
+        self.counts: dict[str, dict[str, int]] = {}  # node -> state word -> atoms giving it, initially
+        self.holding0 = None
+        for a in init:
+            p = a[0]
+            if p in self.relations:
+                located0[a[1]] = a
+            elif p == "holding":
+                self.holding0 = a[1]
+            else:
+                word = self.words.get(p)
+                if word is not None:
+                    c = self.counts.setdefault(a[1], {})
+                    c[word] = c.get(word, 0) + 1
+        self.located0 = located0
+        self.extras0 = frozenset(a for a in located0.values() if a not in self.edge_atoms)
+        self.index = {x: i for i, (x, *_rest) in enumerate(self.nodes)}
+        self.node_texts0 = [self._node_text(i, self._states(x, self.counts.get(x, {})))
+                            for i, (x, *_rest) in enumerate(self.nodes)]
+        self.text0 = None if self.pairs else self._full(init)
+
+    def _states(self, x: str, counts: dict[str, int]) -> frozenset:
+        st = frozenset(w for w, c in counts.items() if c > 0)
+        return st if self.nodes[self.index[x]][2] else st - _LID
+
+    def _node_text(self, i: int, st: frozenset) -> str:
+        _, n, _, memo = self.nodes[i]
+        text = memo.get(st)
+        if text is None:
+            text = memo[st] = _encode(_node_dict(replace(n, states=st)))
+        return text
+
+    def _extra(self, a: tuple) -> tuple:
+        hit = self.extra.get(a)
+        if hit is None:
+            names = self.names
+            e = Edge(names[a[1]], a[0], names[a[2]])
+            hit = self.extra[a] = ((e.source, e.relation, e.target), _edge_json(e))
+        return hit
 
     def __call__(self, state) -> str:
+        """The graph text of ``state``, from what differs from the initial state: the nodes whose
+        states changed, the edges whose atoms or ends changed (a plan changes a few atoms of
+        hundreds).  Each object is in at most one place (ontop/inside), as the domains keep it."""
+        if self.pairs:
+            return self._full(state)
+        changed = state ^ self.init
+        if not changed:
+            return self.text0  # type: ignore[return-value]
+        relations, words = self.relations, self.words
+        moved: dict[str, tuple | None] = {}
+        counts: dict[str, dict[str, int]] = {}
+        holding = self.holding0
+        added_loc = []
+        removed_loc = []
+        for a in changed:
+            p = a[0]
+            now = a in state
+            if p in relations:
+                if now:
+                    moved[a[1]] = a
+                    added_loc.append(a)
+                else:
+                    moved.setdefault(a[1], None)
+                    removed_loc.append(a)
+            elif p == "holding":
+                if now:
+                    holding = a[1]
+                elif holding == a[1]:
+                    holding = None
+            else:
+                word = words.get(p)
+                if word is not None:
+                    c = counts.get(a[1])
+                    if c is None:
+                        c = counts[a[1]] = dict(self.counts.get(a[1], {}))
+                    c[word] = c.get(word, 0) + (1 if now else -1)
+        if holding is not None and ("holding", holding) not in state:
+            holding = None
+        nodes = self.node_texts0
+        if counts:
+            nodes = list(nodes)
+            for x, c in counts.items():
+                i = self.index[x]
+                nodes[i] = self._node_text(i, self._states(x, c))
+        located0 = self.located0
+        parts = []
+        for is_beside, data, text in self.edges:
+            if is_beside:
+                s, hs, t, ht = data
+                ls = moved[s] if s in moved else located0.get(s)
+                lt = moved[t] if t in moved else located0.get(t)
+                if ls == hs and lt == ht:
+                    parts.append(text)
+            elif data in state:
+                parts.append(text)
+        edge_atoms = self.edge_atoms
+        extras = set(self.extras0)
+        extras.difference_update(removed_loc)
+        extras.update(a for a in added_loc if a not in edge_atoms)
+        if extras:
+            parts.extend(t for _, t in sorted(map(self._extra, extras), key=_first))
+        return _graph_text(nodes, parts, None if holding is None else self.names[holding], self.meta)
+
+    def _full(self, state) -> str:
+        """The graph text of ``state`` read whole (the domains with beside pairs)."""
         names, words, relations = self.names, self.words, self.relations
         located: dict[str, tuple] = {}
         fluents: dict[str, set[str]] = {}
@@ -435,14 +562,7 @@ class _GraphText:
             elif data in state:
                 parts.append(text)
                 keep.add(data)
-        extra = []
-        for a in located.values():
-            if a not in keep:
-                hit = self.extra.get(a)
-                if hit is None:
-                    e = Edge(names[a[1]], a[0], names[a[2]])
-                    hit = self.extra[a] = (e, _edge_json(e))
-                extra.append(hit)
+        extra = [self._extra(a) for a in located.values() if a not in keep]
         extra.sort(key=_first)
         parts.extend(t for _, t in extra)
         if self.pairs:  # placed next to each other (household): to_graph's beside edges, after the rest

@@ -11,6 +11,7 @@ is hours) into a failure instead of a stuck suite.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import signal
@@ -614,3 +615,35 @@ def test_a_stream_restores_the_collectors_threshold():
     first = next(stream)
     assert first.error is not None and gc.get_threshold()[0] >= BatchVerifier.GC_THRESHOLD
     assert len(list(stream)) == 1 and gc.get_threshold() == before
+
+
+def test_the_graph_text_from_the_difference_is_to_graphs_json_on_every_state():
+    """The writer writes a final scene graph from what differs from the initial state; on every
+    state of random plans (beside edges, opened lids, a held object, objects moved back home)
+    it must be json.dumps of to_graph's dict."""
+    from gsr_sym.batch import _GraphText, dumps_line
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    checked = 0
+    for t in range(8):
+        graph = random_scene(500 + t, 15 + 5 * t)
+        problem = compile_graph(graph, goal=random_goal(graph, t))
+        text = _GraphText(problem)
+        v = Verifier(problem)
+        states = [v.initial]
+        for j in range(3):
+            state = v.initial
+            for cmd in random_plan(problem, 31 * t + j, 25, p_valid=0.95):
+                state = v.step(state, cmd).state
+                states.append(state)
+        for state in states:
+            want = dumps_line(problem.to_graph(state).to_dict())[:-1]
+            assert text(frozenset(state)) == want
+            checked += 1
+        # a problem whose initial state is not its graph's (objects already moved: extra edges)
+        moved = dataclasses.replace(problem, init=frozenset(states[-1]))
+        text = _GraphText(moved)
+        for state in states[::-1]:
+            assert text(frozenset(state)) == dumps_line(moved.to_graph(state).to_dict())[:-1]
+            checked += 1
+    assert checked > 1000
