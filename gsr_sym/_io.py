@@ -227,7 +227,12 @@ def paused_gc(size: int, threshold: int = 20_000):
 
     Building a 100k-node graph allocates millions of containers, none of them in a cycle; the
     collector's passes over them cost a fifth of the time and grow faster than the input.
-    Small inputs leave the collector alone; it is re-enabled (if it was on) on the way out."""
+    Small inputs leave the collector alone; it is re-enabled (if it was on) on the way out.
+
+    On the way out the objects built are moved straight to the oldest generation
+    (``gc.freeze()`` then ``gc.unfreeze()``): re-enabled as they are, the collector would pass
+    over the millions of new objects once per generation on the way there.  Nothing stays
+    frozen, so cyclic garbage is still collected, by the next full collection."""
     if size < threshold or not gc.isenabled():
         yield
         return
@@ -235,6 +240,8 @@ def paused_gc(size: int, threshold: int = 20_000):
     try:
         yield
     finally:
+        gc.freeze()
+        gc.unfreeze()
         gc.enable()
 
 

@@ -176,6 +176,26 @@ def _beside_edge(a: str, b: str) -> Edge:
     return Edge(a, "beside", b) if a <= b else Edge(b, "beside", a)
 
 
+class _Lowered:
+    """``{id.lower(): name for id, name in ids.items()}``, built only when a lookup needs it: an id
+    that is its own lower case is the only one lowering to itself (ids that differ only in case
+    are refused), so a goal that writes ids as they are never builds the whole map."""
+
+    __slots__ = ("ids", "_map")
+
+    def __init__(self, ids: Mapping[str, str]) -> None:
+        self.ids = ids
+        self._map: dict[str, str] | None = None
+
+    def get(self, x: str, default: str) -> str:
+        hit = self.ids.get(x)
+        if hit is not None and x.lower() == x:
+            return hit
+        if self._map is None:
+            self._map = {k.lower(): v for k, v in self.ids.items()}
+        return self._map.get(x, default)
+
+
 def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None,
             low: Mapping[str, str] | None = None) -> SExpr | str:
     """Map node ids to PDDL names in the argument positions of atoms (not where a colour goes).
@@ -184,7 +204,7 @@ def _rename(e: SExpr | str, ids: Mapping[str, str], domain: Domain | None = None
     if not isinstance(e, SExpr) or not e.items:
         return e
     if low is None:
-        low = {k.lower(): v for k, v in ids.items()}
+        low = _Lowered(ids)  # type: ignore[assignment]
     head = e.items[0]
     if head in ("and", "or", "not", "imply", "initially"):
         return SExpr((head, *(_rename(x, ids, domain, low) for x in e.items[1:])), e.line)

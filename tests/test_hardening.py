@@ -647,3 +647,28 @@ def test_the_graph_text_from_the_difference_is_to_graphs_json_on_every_state():
             assert text(frozenset(state)) == dumps_line(moved.to_graph(state).to_dict())[:-1]
             checked += 1
     assert checked > 1000
+
+
+def test_a_large_build_leaves_nothing_frozen_and_cycles_collectable():
+    import gc
+
+    from gsr_sym._io import paused_gc
+
+    class Node:
+        pass
+
+    with paused_gc(10**6):
+        a, b = Node(), Node()
+        a.other, b.other = b, a  # a cycle built while the collector is paused
+    assert gc.get_freeze_count() == 0 and gc.isenabled()
+    del a, b
+    assert gc.collect() >= 2
+
+
+def test_goal_ids_in_any_case_still_name_the_object():
+    graph = from_dict({"nodes": [{"id": "table", "category": "table"}, {"id": "Red_Cube_1", "category": "cube"}],
+                       "edges": [["Red_Cube_1", "ontop", "table"]]})
+    for goal in ("(holding red_cube_1)", "(holding RED_CUBE_1)", "(holding Red_Cube_1)"):
+        assert compile_graph(graph, goal=goal).goal is not None
+    v = Verifier(compile_graph(graph, goal="(holding red_cube_1)"))
+    assert v.verify(["pick Red_Cube_1"]).goal_satisfied

@@ -261,9 +261,15 @@ def expansion_size(formula: Formula | SExpr, domain: Domain, objects: Mapping[st
     without expanding anything (exact, as a Python int, however large)."""
     expr = formula.expr if isinstance(formula, Formula) else formula
     count: dict[str, int] = {}
-    for name in objects:
-        for t in domain.ancestors(objects[name]):
-            count[t] = count.get(t, 0) + 1
+    counted = [False]  # objects per type, counted at the first quantifier (a ground goal needs none)
+
+    def of_type(t: str) -> int:
+        if not counted[0]:
+            for name in objects:
+                for a in domain.ancestors(objects[name]):
+                    count[a] = count.get(a, 0) + 1
+            counted[0] = True
+        return count.get(t, 0)
 
     def size(e: SExpr) -> int:
         head, args = e.items[0], e.items[1:]
@@ -274,7 +280,7 @@ def expansion_size(formula: Formula | SExpr, domain: Domain, objects: Mapping[st
         if head in ("forall", "exists"):
             n = 1
             for _, t in parse_typed_list(args[0].items, "goal", args[0]):  # type: ignore[union-attr]
-                n *= count.get(t, 0)
+                n *= of_type(t)
             return n * size(args[1])  # type: ignore[arg-type]
         return 1
 
@@ -300,9 +306,16 @@ def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static:
         raise GoalError(f"the goal would expand to {shown_n} ground formulas over the scene's objects; "
                         f"the limit is {limit:,} (GSR_SYM_MAX_GROUNDING raises it)", where="goal")
     by_type: dict[str, list[str]] = {}
-    for name in sorted(objects):
-        for t in domain.ancestors(objects[name]):
-            by_type.setdefault(t, []).append(name)
+    indexed = [False]  # objects by type, sorted, built at the first quantifier
+
+    def pool(t: str) -> list[str]:
+        if not indexed[0]:
+            for name in sorted(objects):
+                for a in domain.ancestors(objects[name]):
+                    by_type.setdefault(a, []).append(name)
+            indexed[0] = True
+        return by_type.get(t, [])
+
     statics = domain.static_predicates
 
     def go(e: SExpr, env: dict[str, str], positive: bool) -> Ground:
@@ -325,7 +338,7 @@ def ground(formula: Formula, domain: Domain, objects: Mapping[str, str], static:
             return Const(holds(go(args[0], env, True), init) is positive)  # type: ignore[arg-type]
         if head in ("forall", "exists"):
             variables = parse_typed_list(args[0].items, "goal", args[0])  # type: ignore[union-attr]
-            pools = [by_type.get(t, []) for _, t in variables]
+            pools = [pool(t) for _, t in variables]
             parts = [go(args[1], {**env, **{v: o for (v, _), o in zip(variables, combo)}}, positive)  # type: ignore[arg-type]
                      for combo in product(*pools)]
             return _and(parts) if (head == "forall") == positive else _or(parts)
