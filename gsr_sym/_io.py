@@ -203,7 +203,8 @@ def loads_json(text: str | bytes, *, where: str, error: type[GsrError] = GsrErro
     path of the field."""
     bad = [False]
     try:
-        value = json.loads(text, **_strict_hooks(bad))
+        with paused_gc(len(text), threshold=1 << 20):  # a large document: hundreds of thousands of containers
+            value = json.loads(text, **_strict_hooks(bad))
     except json.JSONDecodeError as exc:
         raise error(f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})", where=where or None) from None
     except RecursionError:

@@ -255,6 +255,20 @@ class _Fast:
 _VISIBLE = frozenset((*SG_RELATIONS, *PREDICATE_STATES, "holding", "handempty", "beside"))
 
 
+class _Seen:
+    """Every atom that held so far in a plan: the start state and what the steps added (a set of
+    the additions only, so a plan on a 100k-atom state does not copy it)."""
+
+    __slots__ = ("start", "new")
+
+    def __init__(self, start: frozenset[Atom]) -> None:
+        self.start = start
+        self.new: set[Atom] = set()
+
+    def __contains__(self, atom: object) -> bool:
+        return atom in self.new or atom in self.start
+
+
 class _Applied:
     """A ground action applied in full: its sets, ΔSG, the change to the goal count and to
     the where-index, precomputed for the plan loop.  The ΔSG's holding change assumes the
@@ -567,7 +581,7 @@ class Verifier:
 
     # -- one step ---------------------------------------------------------------
     def step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int = 0,
-             seen: set[Atom] | frozenset[Atom] = frozenset()) -> StepResult:
+             seen: "set[Atom] | frozenset[Atom] | _Seen" = frozenset()) -> StepResult:
         """Check and apply one proposed action.
 
         Args:
@@ -580,7 +594,7 @@ class Verifier:
         return self._step(state, proposal, index=index, seen=seen, where=None)
 
     def _step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int,
-              seen: set[Atom] | frozenset[Atom], where: "_Where | None", in_place: bool = False) -> StepResult:
+              seen: "set[Atom] | frozenset[Atom] | _Seen", where: "_Where | None", in_place: bool = False) -> StepResult:
         """One step; with ``in_place`` (the plan loop), ``state`` is a set and ``where`` an index
         that are both updated in place instead of copied."""
         parsed = proposal if isinstance(proposal, Parsed) else self.parse(proposal)
@@ -794,9 +808,11 @@ class Verifier:
                 w0 = self._initial_where = _Where.of(self.initial)
         else:
             w0 = _Where.of(state)
-        state = set(self.initial if state is None else state)  # updated in place step by step
+        start = self.initial if state is None else frozenset(state)
+        state = set(start)  # updated in place step by step
         init_prog = self.score(state)[0]
-        seen: set[Atom] = set(state)
+        seen = _Seen(start)
+        seen_new = seen.new
         where = _Where(w0.held, dict(w0.loc))
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
@@ -835,7 +851,7 @@ class Verifier:
                         if rec.ok and rec.pre <= state and rec.fresh.isdisjoint(state) and rec.delete <= state:
                             state.difference_update(rec.delete)
                             state.update(rec.add)
-                            seen.update(rec.add)
+                            seen_new.update(rec.add)
                             loc = where.loc
                             before = {o: loc.get(o) for o in rec.moved} if rec.moved else None
                             for o in rec.loc_del:
@@ -856,7 +872,7 @@ class Verifier:
                             continue
             res = self._step(state, item, index=i, seen=seen, where=where, in_place=True)
             steps.append(res.report)
-            seen.update(res.added)
+            seen_new.update(res.added)
             state, where = res.state, res.where or where
             if lits is not None:
                 n_sat = sum(1 for atom, pos in lits if (atom in state) is pos)
