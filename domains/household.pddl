@@ -11,7 +11,10 @@
 ;;                      (within s m) it has room for m, over count objects count0 < count1 <
 ;;                      ... linked by (succ n m) (the -counted actions, pick-last); every other
 ;;                      object is (uncounted x), which the uncounted actions need of the support
-;;   (container x)      things can be placed inside (unlimited number)
+;;   (container x)      things can be placed inside: any number ((inner-uncounted x): place-inside,
+;;                      pick-out) or a counted number (a bowl holds 3, a basket 6): (inner-level c n)
+;;                      it holds n things inside, (inner-within c m) it has room for m, over the
+;;                      same count objects (place-inside-counted, pick-out-counted)
 ;;   (fits o c)         o is graspable and no bigger than what c holds (sizes in the taxonomy),
 ;;                      so a bowl goes into a drawer and a cup into a bowl, never the reverse
 ;;   (bears s o)        o is no bigger than the one-thing support s; what an object carries
@@ -82,6 +85,10 @@
     (succ ?n - count ?m - count)
     (zero ?n - count)
     (positive ?n - count)
+    ;; counted room inside (a container of capacity N): the same count objects
+    (inner-uncounted ?c - physical)
+    (inner-level ?c - physical ?n - count)
+    (inner-within ?c - physical ?m - count)
     ;; placed next to each other by place-next-to (both directions), and neither moved since
     (beside ?a - physical ?b - physical)
     (apart ?x - physical))
@@ -121,8 +128,15 @@
 
   (:action pick-out
     :parameters (?o - movable ?c - physical)
-    :precondition (and (handempty) (clear ?o) (inside ?o ?c) (opened ?c))
+    :precondition (and (handempty) (clear ?o) (inside ?o ?c) (opened ?c) (inner-uncounted ?c))
     :effect (and (holding ?o) (uncontained ?o) (not (inside ?o ?c)) (not (clear ?o)) (not (handempty))))
+
+  ;; out of a container of counted room (a bowl holds 3): one slot frees
+  (:action pick-out-counted
+    :parameters (?o - movable ?c - physical ?n - count ?m - count)
+    :precondition (and (handempty) (clear ?o) (inside ?o ?c) (opened ?c) (inner-level ?c ?m) (succ ?n ?m))
+    :effect (and (holding ?o) (uncontained ?o) (inner-level ?c ?n) (not (inner-level ?c ?m)) (not (inside ?o ?c))
+                 (not (clear ?o)) (not (handempty))))
 
   ;; unlimited room: a table, a stove, a region of a table
   (:action place-on-surface
@@ -158,8 +172,16 @@
 
   (:action place-inside
     :parameters (?o - movable ?c - physical)
-    :precondition (and (holding ?o) (fits ?o ?c) (container ?c) (opened ?c) (clear ?c))
+    :precondition (and (holding ?o) (fits ?o ?c) (container ?c) (opened ?c) (clear ?c) (inner-uncounted ?c))
     :effect (and (inside ?o ?c) (clear ?o) (handempty) (not (holding ?o)) (not (uncontained ?o))))
+
+  ;; into a container of counted room (a bowl holds 3): the next count, within the capacity
+  (:action place-inside-counted
+    :parameters (?o - movable ?c - physical ?n - count ?m - count)
+    :precondition (and (holding ?o) (fits ?o ?c) (container ?c) (opened ?c) (clear ?c) (inner-level ?c ?n)
+                       (succ ?n ?m) (inner-within ?c ?m))
+    :effect (and (inside ?o ?c) (clear ?o) (handempty) (inner-level ?c ?m) (not (inner-level ?c ?n))
+                 (not (holding ?o)) (not (uncontained ?o))))
 
   ;; next to X: on the furniture X stands on, beside X (X beside nothing else so far)
   (:action place-next-to

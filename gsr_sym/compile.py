@@ -17,7 +17,8 @@ robot holding X / empty     ``(holding x)`` / ``(handempty)``
 colour attribute            ``(has-color x red)``, colours are objects of type color
 parts (drawers, top first)  ``(part-of d cab)``, ``(guard upper lower)``
 (derived, never in the SG)  ``(clear x)``, ``(uncontained x)``; household: ``(apart x)``, and for a
-                            support of capacity N > 1 ``(level s countK)`` over count objects
+                            support of capacity N > 1 ``(level s countK)`` over count objects, for
+                            a container of capacity N ``(inner-level c countK)`` (things inside)
 ==========================  ==============================================
 
 Node ids become PDDL names by lowercasing.  An id that would clash with a
@@ -332,8 +333,13 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     counted = {ids[n.id]: c.capacity for n in graph.nodes
                if (c := cats[n.id]).capacity and (c.capacity > 1 or c.kind == "furniture")} \
         if "level" in domain.predicates else {}
-    if counted:
-        objects.update({c: "count" for c in COUNTS[:max(counted.values()) + 1]})
+    # containers with counted room inside (household: a bowl holds 3), over the same count objects
+    capped = {ids[n.id]: c.inside_capacity for n in graph.nodes
+              if (c := cats[n.id]).container and c.inside_capacity} \
+        if "inner-level" in domain.predicates else {}
+    top = max((*counted.values(), *capped.values()), default=0)
+    if top:
+        objects.update({c: "count" for c in COUNTS[:top + 1]})
 
     static: set[Atom] = set()
     fluent: set[Atom] = set()
@@ -358,16 +364,16 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         if e.relation == "ontop" and ids[e.target] in contained and not stacks_inside:
             raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
                                f"the {domain.name} domain does not stack things inside containers", where=f"edge '{e}'")
+    if top:
+        static.add(("zero", COUNTS[0]))
+        for k in range(1, top + 1):
+            static.add(("succ", COUNTS[k - 1], COUNTS[k]))
+            static.add(("positive", COUNTS[k]))
     if counted:
         n_on: dict[str, int] = {}
         for e in graph.edges:
             if e.relation == "ontop" and ids[e.target] in counted:
                 n_on[ids[e.target]] = n_on.get(ids[e.target], 0) + 1
-        top = max(counted.values())
-        static.add(("zero", COUNTS[0]))
-        for k in range(1, top + 1):
-            static.add(("succ", COUNTS[k - 1], COUNTS[k]))
-            static.add(("positive", COUNTS[k]))
         for x, cap in counted.items():
             k = n_on.get(x, 0)
             if k > cap:
@@ -375,6 +381,18 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                                    where=f"node '{names[x]}'")
             fluent.add(("level", x, COUNTS[k]))
             static.update(("within", x, COUNTS[m]) for m in range(1, cap + 1))
+    if capped:
+        n_in: dict[str, int] = {}
+        for c in contained.values():
+            if c in capped:
+                n_in[c] = n_in.get(c, 0) + 1
+        for x, cap in capped.items():
+            k = n_in.get(x, 0)
+            if k > cap:
+                raise CompileError(f"{k} things are inside {names[x]}; a {cats[names[x]].name} holds {cap}",
+                                   where=f"node '{names[x]}'")
+            fluent.add(("inner-level", x, COUNTS[k]))
+            static.update(("inner-within", x, COUNTS[m]) for m in range(1, cap + 1))
     held = ids[graph.holding] if graph.holding else None
     if held is not None:
         if not cats[graph.holding].movable:  # type: ignore[index]
@@ -388,6 +406,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
     packable = "packable" in domain.predicates
     uncounted, apart = "uncounted" in domain.predicates, "apart" in domain.predicates
+    inner = "inner-uncounted" in domain.predicates
     for n in graph.nodes:
         x, cat = ids[n.id], cats[n.id]
         flags = statics_of.get(cat.name)
@@ -399,6 +418,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             static.add((flag, x))
         if uncounted and x not in counted:
             static.add(("uncounted", x))
+        if inner and cat.container and x not in capped:
+            static.add(("inner-uncounted", x))
         if apart:
             fluent.add(("apart", x))
         if x not in contained:

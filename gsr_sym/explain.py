@@ -96,6 +96,18 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
                 f"{verb} is for a support that does not count")
     if p == "within":
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things on top"
+    if p == "inner-level":  # household: a container of counted room (a bowl holds 3)
+        n_in = sum(1 for a in state if a[0] == "inside" and a[2] == x)
+        cap = sum(1 for a in state if a[0] == "inner-within" and a[1] == x)
+        if n_in >= cap and not verb.startswith("pick"):
+            return f"{w(x)} already holds {n_in} thing{'' if n_in == 1 else 's'} (its capacity); {verb} needs room in it"
+        return f"{w(x)} holds {n_in} thing{'' if n_in == 1 else 's'} inside, not {args[1].removeprefix('count')}"
+    if p == "inner-uncounted":
+        cap = sum(1 for a in state if a[0] == "inner-within" and a[1] == x)
+        return (f"{w(x)} is {a_noun(types.get(x, '?'))}, which counts what is inside it (it holds {cap}); "
+                f"{verb} is for a container that does not count")
+    if p == "inner-within":
+        return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things inside"
     if p in ("succ", "zero", "positive"):
         return f"({' '.join((p, *args))}) does not hold: the counts do not follow"
     if p == "apart":  # household: placed next to one other thing at a time

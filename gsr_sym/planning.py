@@ -204,11 +204,12 @@ def to_command(problem: Problem, action: str) -> str:
     """A ground PDDL action as an action-language command (``(open d2 d1)`` -> ``open d2``)."""
     name, *args = action.strip("()").split()
     ids = [problem.names.get(a, a) for a in args]
-    if name in ("pick", "pick-out", "pick-counted", "pick-last", "pick-beside", "pick-beside-counted"):
+    if name in ("pick", "pick-out", "pick-counted", "pick-last", "pick-beside", "pick-beside-counted",
+                "pick-out-counted"):
         return f"pick {ids[0]}"
     if name in ("place-on-surface", "place-on-surface-counted", "place-on", "place-on-box", "place-on-counted"):
         return f"place on {ids[1]}"
-    if name == "place-inside":
+    if name in ("place-inside", "place-inside-counted"):
         return f"place inside {ids[1]}"
     if name in ("open", "close"):
         return f"{name} {ids[0]}"

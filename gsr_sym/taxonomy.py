@@ -37,6 +37,9 @@ class Category:
     size: int = 0
     #: the largest size that fits inside it (containers); 0 when the taxonomy does not say
     holds: int = 0
+    #: how many things fit inside (household: a bowl 3, a basket 6); None is any number (and for
+    #: what is no container)
+    inside_capacity: int | None = None
 
     @property
     def lidless(self) -> bool:
@@ -101,17 +104,20 @@ def taxonomy_from_dict(data: dict, domain: Domain, *, source: str = "<string>") 
             raise TaxonomyError(f"domain '{domain.name}' has no type '{name}'", where=where)
         anc = domain.ancestors(name)
         kind = next((k for k in _KINDS if k in anc), "physical")
-        cats[name] = _category(name, entry, kind, anc, where, counts="level" in domain.predicates)
+        cats[name] = _category(name, entry, kind, anc, where, counts="level" in domain.predicates,
+                               counts_inside="inner-level" in domain.predicates)
     return Taxonomy(cats, tuple(colors), source)
 
 
-def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: str, *, counts: bool) -> Category:
+def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: str, *, counts: bool,
+              counts_inside: bool = False) -> Category:
     """One entry.  The gsr taxonomy has only the four flags (the rest follows from the type); a
     household entry says what it affords (graspable, switchable, support capacity, sizes), and
     the type must agree, since the verifier picks the place action by type."""
     movable = "movable" in anc
     furniture = kind == "furniture"
-    for key in ("container", "openable", "packable", "graspable", "switchable"):
+    inside_capacity = _inside_capacity(entry.get("container", False), where, counts_inside)
+    for key in ("openable", "packable", "graspable", "switchable"):
         if key in entry and not isinstance(entry[key], bool):
             raise TaxonomyError(f"'{key}' must be true or false", where=where)
     if "graspable" in entry and entry["graspable"] != movable:
@@ -147,7 +153,7 @@ def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: st
         if not isinstance(v, int) or isinstance(v, bool) or not 0 <= v <= 9:
             raise TaxonomyError(f"'{key}' must be a whole number from 0 to 9", where=where)
         sizes[key] = v
-    container = bool(entry.get("container", False))
+    container = entry.get("container", False) is not False
     if sizes["holds"] and not container:
         raise TaxonomyError("'holds' is for containers", where=where)
     if movable and container and sizes["holds"] and sizes["holds"] >= sizes["size"]:
@@ -156,7 +162,23 @@ def _category(name: str, entry: dict, kind: str, anc: tuple[str, ...], where: st
                             f"its size {sizes['size']}", where=where)
     return Category(name=name, type=name, kind=kind, movable=movable, support=capacity != 0, container=container,
                     openable=bool(entry.get("openable", False)), packable=bool(entry.get("packable", False)),
-                    switchable=switchable, capacity=capacity, **sizes)
+                    switchable=switchable, capacity=capacity, inside_capacity=inside_capacity, **sizes)
+
+
+def _inside_capacity(value: object, where: str, counts: bool) -> int | None:
+    """A container entry: true or 'unlimited' (any number of things inside), false, or a counted
+    capacity 1 … 9 (household: a bowl holds 3) in a domain that counts inside (inner-level)."""
+    if isinstance(value, bool) or value == UNLIMITED:
+        return None
+    if not isinstance(value, int) or value < 1:
+        raise TaxonomyError(f"'container' is true, false, a capacity (1, 2, …) or '{UNLIMITED}'", where=where)
+    if not counts:
+        raise TaxonomyError(f"a container capacity of {value}: this domain has no count of things inside "
+                            "(no 'inner-level' predicate); give true", where=where)
+    if value > 9:
+        raise TaxonomyError(f"a container capacity of {value}: a counted capacity is at most 9 "
+                            f"(give true for any number; docs/household.md#capacity)", where=where)
+    return value
 
 
 @functools.lru_cache(maxsize=16)

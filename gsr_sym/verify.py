@@ -365,6 +365,9 @@ class Verifier:
         # other; their commands ground to schemas with parameters the command does not name
         self._counted = frozenset(a[1] for a in problem.static if a[0] == "within") \
             if "within" in d.predicates else frozenset()
+        #: household: containers with counted room inside (a bowl holds 3)
+        self._capped = frozenset(a[1] for a in problem.static if a[0] == "inner-within") \
+            if "inner-within" in d.predicates else frozenset()
         self._pairs = "pick-beside" in self._schemas
         self._by_type: dict[str, tuple[str, ...]] = {}
 
@@ -399,6 +402,8 @@ class Verifier:
         (household, with ``state``: off a support of counted room, or apart from what it was placed
         next to)."""
         if loc is not None and loc[0] == "inside":
+            if loc[2] in self._capped and state is not None:
+                return self._fill((("pick-out-counted", (x, loc[2], None, None)),), state)
             return self._grounded("pick-out", (x, loc[2]))
         if loc is not None and state is not None:
             s = loc[2]
@@ -499,6 +504,8 @@ class Verifier:
             # the gripper holds something else (step() then reports (holding x) unmet)
             o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
             if verb == "place_inside":
+                if x in self._capped:
+                    return self._fill((("place-inside-counted", (o, x, None, None)),), state)
                 return self._grounded("place-inside", (o, x))
             if d.is_subtype(t, "furniture"):
                 if x in self._counted:
@@ -527,7 +534,8 @@ class Verifier:
         if cmd.held is not None and held is None:
             return None
         verb = cmd.verb
-        if (verb == "pick" and (self._counted or self._pairs)) or x in self._counted:
+        if (verb == "pick" and (self._counted or self._capped or self._pairs)) or x in self._counted \
+                or x in self._capped:
             return None  # its grounding depends on level or beside atoms: the general path
         if verb == "pick":
             kind = _PICK

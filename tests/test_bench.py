@@ -286,3 +286,19 @@ def test_repair_keeps_a_container_inside_a_container_on_the_household_domain():
     g = repair(Observation(big, (Edge("basket_1", "inside", "bowl_1"), Edge("bowl_1", "ontop", "table")), None, 0, 0),
                resolve_domain("household").taxonomy)
     assert Edge("basket_1", "inside", "bowl_1") not in g.edges  # a basket does not fit in a bowl
+
+
+
+def test_repair_keeps_no_more_inside_a_container_than_its_capacity():
+    """A noisy observation with four cups in a bowl (it holds 3) repairs to a graph that compiles."""
+    from gsr_sym import compile_graph
+    from gsr_sym.bench.noise import Observation, repair
+    from gsr_sym.resources import resolve_domain
+    from gsr_sym.scene_graph import Edge, Node
+
+    nodes = (Node("table", "table"), Node("bowl_1", "bowl"), *(Node(f"cup_{k}", "cup") for k in range(1, 5)))
+    edges = (Edge("bowl_1", "ontop", "table"), *(Edge(f"cup_{k}", "inside", "bowl_1") for k in range(1, 5)))
+    g = repair(Observation(nodes, edges, None, 0, 0), resolve_domain("household").taxonomy)
+    assert [e.source for e in g.edges if e.target == "bowl_1"] == ["cup_1", "cup_2", "cup_3"]
+    assert Edge("cup_4", "ontop", "table") in g.edges
+    compile_graph(g, "household")

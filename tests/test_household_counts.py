@@ -242,17 +242,160 @@ def test_the_report_writer_writes_beside_pairs_as_to_graph_does():
     assert pairs
 
 
+
+# -- containers of counted room (a bowl holds 3, a basket 6) ---------------------------------------------------
+
+def _bowls(inside=()):
+    """A bowl (capacity 3), a basket (6) and cups; ``inside`` lists the cups already in the bowl."""
+    return _graph([("table", "table"), ("bowl_1", "bowl"), ("basket_1", "basket"), ("sink_1", "sink"),
+                   *((f"cup_{k}", "cup") for k in range(1, 6))],
+                  [["bowl_1", "ontop", "table"], ["basket_1", "ontop", "table"],
+                   *([f"cup_{k}", "inside" if k in inside else "ontop", "bowl_1" if k in inside else "table"]
+                     for k in range(1, 6))])
+
+
+def _taxonomy_with(**capacities):
+    """The household bundle with some containers' capacities changed (a test taxonomy)."""
+    from gsr_sym.resources import DomainBundle
+
+    bundle = resolve_domain("household")
+    data = json.loads(bundle.path.with_name("household.taxonomy.json").read_text())
+    for cat, cap in capacities.items():
+        data["categories"][cat]["container"] = cap
+    return DomainBundle(bundle.domain, taxonomy_from_dict(data, bundle.domain), bundle.path)
+
+
+def test_a_bowl_of_capacity_3_takes_3_inside_and_refuses_the_4th():
+    p = compile_graph(_bowls(), "household")
+    assert ("inner-level", "bowl_1", "count0") in p.init and ("inner-level", "basket_1", "count0") in p.init
+    assert {a for a in p.static if a[0] == "inner-within" and a[1] == "bowl_1"} == {
+        ("inner-within", "bowl_1", f"count{k}") for k in (1, 2, 3)}
+    assert ("inner-uncounted", "sink_1") in p.static and ("inner-uncounted", "bowl_1") not in p.static
+    v = Verifier(p)
+    plan = [s for k in (1, 2, 3, 4) for s in (f"pick cup_{k}", "place inside bowl_1")]
+    r = v.verify(plan)
+    assert [s.valid for s in r.steps] == [True] * 7 + [False]
+    assert r.steps[5].action == "(place-inside-counted cup_3 bowl_1 count2 count3)"   # the counts are filled in
+    bad = r.steps[7]
+    assert bad.error.value == "wrong_order"     # the bowl had room before it was filled
+    assert bad.message == "bowl_1 already holds 3 things (its capacity); place inside needs room in it"
+    # in the scene graph's words only: the count atoms are neither edges nor states
+    assert [str(e) for e in r.steps[5].delta.added_edges] == ["cup_3 inside bowl_1"] and not r.steps[5].delta.states
+    g = r.final_graph
+    assert {n.id for n in g.nodes} == {n.id for n in p.graph.nodes} and all(not n.states for n in g.nodes)
+    assert sorted(str(e) for e in g.edges if e.target == "bowl_1") == [f"cup_{k} inside bowl_1" for k in (1, 2, 3)]
+    # the basket holds 6 and the sink any number: both take the fourth cup
+    assert v.verify([*plan[:6], "pick cup_4", "place inside basket_1"]).steps[7].action == \
+        "(place-inside-counted cup_4 basket_1 count0 count1)"
+    assert v.verify([*plan[:6], "pick cup_4", "place inside sink_1"]).steps[7].action == \
+        "(place-inside cup_4 sink_1)"
+
+
+def test_a_bowl_already_full_in_the_scene_is_missing_a_step_and_a_pick_frees_a_slot():
+    v = Verifier(compile_graph(_bowls(inside=(1, 2, 3)), "household"))
+    step = v.verify(["pick cup_4", "place inside bowl_1"]).steps[1]
+    assert (step.error.value, step.message) == (
+        "missing_step", "bowl_1 already holds 3 things (its capacity); place inside needs room in it")
+    r = v.verify(["pick cup_2", "place on table", "pick cup_4", "place inside bowl_1"])
+    assert r.valid and r.steps[0].action == "(pick-out-counted cup_2 bowl_1 count2 count3)"
+    assert r.steps[3].action == "(place-inside-counted cup_4 bowl_1 count2 count3)"
+    assert [str(e) for e in r.steps[0].delta.removed_edges] == ["cup_2 inside bowl_1"]
+    r = v.verify([s for k in (1, 2, 3) for s in (f"pick cup_{k}", "place on table")])
+    assert r.valid and r.steps[4].action == "(pick-out-counted cup_3 bowl_1 count0 count1)"
+    # a plan may write the ground action, count objects included (as a planner prints it)
+    step = v.verify(["(pick-out-counted cup_1 bowl_1 count1 count2)"]).steps[0]
+    assert (step.error.value, step.message) == ("missing_step", "bowl_1 holds 3 things inside, not 2")
+    assert v.verify(["(pick-out-counted cup_1 bowl_1 count2 count3)"]).valid
+    step = v.verify(["pick cup_4", "(place-inside cup_4 bowl_1)"]).steps[1]
+    assert step.error is not None and "which counts what is inside it (it holds 3)" in step.message
+    # what does not fit is refused for its size, full or not
+    step = v.verify(["pick basket_1", "place inside bowl_1"]).steps[1]
+    assert "does not fit inside bowl_1" in step.message
+
+
+def test_container_capacities_are_numbers_in_the_taxonomy():
+    bundle = resolve_domain("household")
+    data = json.loads(bundle.path.with_name("household.taxonomy.json").read_text())
+    assert data["categories"]["bowl"]["container"] == 3 and data["categories"]["basket"]["container"] == 6
+    assert data["categories"]["drawer"]["container"] is True        # any number, as before
+    assert bundle.taxonomy.categories["bowl"].inside_capacity == 3
+    assert bundle.taxonomy.categories["drawer"].inside_capacity is None
+    for cap, message in [(12, "a container capacity of 12: a counted capacity is at most 9"),
+                         (0, "'container' is true, false, a capacity"), ("many", "'container' is true, false")]:
+        bad = json.loads(json.dumps(data))
+        bad["categories"]["bowl"]["container"] = cap
+        with pytest.raises(TaxonomyError, match="categories.bowl") as exc:
+            taxonomy_from_dict(bad, bundle.domain)
+        assert message in str(exc.value)
+    assert _taxonomy_with(bowl="unlimited").taxonomy.categories["bowl"].inside_capacity is None
+    gsr = resolve_domain("gsr")
+    data = json.loads(gsr.path.with_name("gsr.taxonomy.json").read_text())
+    box = next(c for c, e in data["categories"].items() if e.get("container"))
+    data["categories"][box]["container"] = 2
+    with pytest.raises(TaxonomyError, match="this domain has no count of things inside"):
+        taxonomy_from_dict(data, gsr.domain)      # the gsr domain's containers hold any number
+    with pytest.raises(CompileError, match="4 things are inside bowl_1; a bowl holds 3"):
+        compile_graph(_bowls(inside=(1, 2, 3, 4)), "household")
+
+
+@pytest.mark.parametrize("planner", ["fast-downward", "pyperplan"])
+def test_planners_solve_a_task_that_needs_a_container_of_capacity_2(planner):
+    bundle = _taxonomy_with(basket=2)
+    g = _graph([("table", "table"), ("basket_1", "basket"), ("cup_1", "cup"), ("cup_2", "cup"), ("cup_3", "cup")],
+               [["basket_1", "ontop", "table"], ["cup_1", "inside", "basket_1"], ["cup_2", "ontop", "table"],
+                ["cup_3", "ontop", "table"]])
+    p = compile_graph(g, bundle, goal="(and (inside cup_2 basket_1) (inside cup_3 basket_1))")
+    assert {a for a in p.static if a[0] == "inner-within"} == {("inner-within", "basket_1", "count1"),
+                                                                ("inner-within", "basket_1", "count2")}
+    res = solve(p, planner)
+    assert res.solved
+    r = Verifier(p).verify([*res.commands, "END"])
+    assert r.success
+    # the basket holds two: cup_1 had to come out before the second cup went in
+    assert res.commands.index("pick cup_1") < max(i for i, c in enumerate(res.commands)
+                                                  if c == "place inside basket_1")
+    with_room = compile_graph(g, "household", goal="(and (inside cup_2 basket_1) (inside cup_3 basket_1))")
+    res = solve(with_room, planner)             # the real basket holds 6: cup_1 stays
+    assert res.solved and "pick cup_1" not in res.commands
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_plan_loop_reports_what_step_by_step_checking_reports_on_counted_containers(seed):
+    """verify()'s fast path must not take the commands whose grounding depends on counts inside."""
+    p = compile_graph(_graph([("table", "table"), ("bowl_1", "bowl"), ("sink_1", "sink"),
+                              *((f"cup_{k}", "cup") for k in range(1, 6))],
+                             [["bowl_1", "ontop", "table"],
+                              ["cup_1", "inside", "bowl_1"], ["cup_2", "inside", "bowl_1"],
+                              *([f"cup_{k}", "ontop", "table"] for k in range(3, 6))]),
+                      _taxonomy_with(bowl=2), goal="(and (inside cup_3 bowl_1) (inside cup_4 sink_1))")
+    v = Verifier(p)
+    # a full bowl refused (missing, then wrong order), a pick out of it, then a random walk
+    fixed = ["pick cup_3", "place inside bowl_1", "place inside sink_1", "pick cup_1", "place on table", "pick cup_3",
+             "place inside bowl_1", "pick cup_4", "place inside bowl_1", "place inside sink_1", "pick cup_2"]
+    walk = _walk(p, seed, 40, verbs=("pick", "place on", "place inside"))
+    plan = fixed + walk + walk[:20]
+    for _ in range(2):
+        report = v.verify(plan)
+        state, seen = p.init, set(p.init)
+        for i, text in enumerate(plan):
+            res = v.step(state, text, index=i, seen=frozenset(seen))
+            assert report.steps[i] == res.report, (seed, i, text)
+            state = res.state
+            seen |= res.added
+        assert report.final_state == state
+        assert sum(a[2] == "bowl_1" for a in state if a[0] == "inside") <= 2
+
 # -- against unified-planning's simulator ---------------------------------------------------------------
 
 up = pytest.importorskip("unified_planning")
 
 #: The schemas a household command can ground to, with the position of the command's object.
 VERB_SCHEMAS = {"pick": (("pick", 0), ("pick-out", 0), ("pick-counted", 0), ("pick-last", 0), ("pick-beside", 0),
-                         ("pick-beside-counted", 0)),
+                         ("pick-beside-counted", 0), ("pick-out-counted", 0)),
                 "place_on": (("place-on-surface", 1), ("place-on-surface-counted", 1), ("place-on", 1),
                              ("place-on-box", 1), ("place-on-counted", 1)),
                 "place_next_to": (("place-next-to", 1), ("place-next-to-counted", 1)),
-                "place_inside": (("place-inside", 1),)}
+                "place_inside": (("place-inside", 1), ("place-inside-counted", 1))}
 VERBS = ("pick", "place on", "place next to", "place inside")
 
 

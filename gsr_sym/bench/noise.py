@@ -62,8 +62,8 @@ def repair(obs: Observation, taxonomy=None) -> SceneGraph:
     With a ``taxonomy`` (of the domain), edges that cannot be right are turned
     back: furniture never stands on a movable object, and only containers hold
     things.  Then the first support (ontop or inside) of each object is kept,
-    edges that would close an ontop/inside cycle or touch the held object are
-    dropped, and a movable object left with no support is put on the furniture
+    edges that would close an ontop/inside cycle, touch the held object or put
+    more into a container than its capacity are dropped, and a movable object left with no support is put on the furniture
     that supports most things (a dropped relation is the likelier error).
     """
     from gsr_sym.scene_graph import scene_graph
@@ -81,6 +81,7 @@ def repair(obs: Observation, taxonomy=None) -> SceneGraph:
         return dst.container and not src.container
 
     located: dict[str, str] = {}
+    inside: dict[str, int] = {}
     kept: list[Edge] = []
     for e in obs.edges:
         if e.relation == "beside":
@@ -100,6 +101,11 @@ def repair(obs: Observation, taxonomy=None) -> SceneGraph:
             cur = located[cur]
         if cyclic or cur == e.source:
             continue
+        dst = cats.get(e.target)
+        if e.relation == "inside" and dst is not None and dst.inside_capacity:
+            if inside.get(e.target, 0) >= dst.inside_capacity:  # a full container (household: a bowl holds 3)
+                continue
+            inside[e.target] = inside.get(e.target, 0) + 1
         located[e.source] = e.target
         kept.append(e)
     if cats:

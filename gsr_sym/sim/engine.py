@@ -82,7 +82,8 @@ class _Fail(Exception):
 SKILLS = {"pick": "pick", "pick-out": "pick", "pick-counted": "pick", "pick-last": "pick", "pick-beside": "pick",
           "pick-beside-counted": "pick", "place-on-surface": "place_on", "place-on-surface-counted": "place_on",
           "place-on": "place_on", "place-on-counted": "place_on",
-          "place-on-box": "place_on", "place-inside": "place_inside", "open": "open", "close": "close",
+          "place-on-box": "place_on", "place-inside": "place_inside",
+          "pick-out-counted": "pick", "place-inside-counted": "place_inside", "open": "open", "close": "close",
           "turn-on": "turn_on", "turn-off": "turn_off"}
 
 

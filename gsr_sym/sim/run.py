@@ -86,9 +86,10 @@ def state_of(problem: Problem, graph: SceneGraph) -> frozenset:
 
 
 def grounded_action(problem: Problem, action_text: str) -> tuple[str, tuple[str, ...]]:
-    """The verifier's ground PDDL action, e.g. ``(pick-out x box)``, as (schema, node ids)."""
+    """The verifier's ground PDDL action, e.g. ``(pick-out x box)``, as (schema, node ids); count
+    objects (household: ``(place-inside-counted cup bowl count0 count1)``) have no body and are left out."""
     parts = action_text.strip("()").split()
-    return parts[0], tuple(problem.names.get(a, a) for a in parts[1:])
+    return parts[0], tuple(problem.names.get(a, a) for a in parts[1:] if problem.objects.get(a) != "count")
 
 
 def run_plan(problem: Problem, plan: Sequence[str | dict], *, seed: int = 0, world: World | None = None,
