@@ -159,6 +159,18 @@ def test_planning_only_compact_set_reverifies_and_default_configs_keep_their_for
     assert (cfg["kinds"], cfg["variants"], cfg["prompt"]) == (["planning"], 1, "compact")
     run(out, plan, workers=1)  # resume: the same set is recognised
     # a default plan's config.json has none of the new keys (existing sets stay byte-identical)
-    assert not {"kinds", "variants", "prompt"} & set(json.loads((dataset / "config.json").read_text()))
+    assert not {"kinds", "variants", "prompt", "cells"} & set(json.loads((dataset / "config.json").read_text()))
     with pytest.raises(Exception, match="unknown sample kind"):
         SetPlan(samples=10, kinds=("plannnig",))
+
+
+def test_a_set_of_some_cells_has_their_scenes_only_in_turn():
+    cells = ("sod-easy", "sas-simple")
+    tasks = [scene_task(1, i, cells) for i in range(4)]
+    assert [t.cell for t in tasks] == ["sod-easy", "sas-simple", "sod-easy", "sas-simple"]
+    assert len({content_hash(t.graph) for t in tasks}) == 4
+    assert content_hash(scene_task(0, 0).graph) == content_hash(scene_task(0, 0, ()).graph)  # the default: all nine cells, as before
+    plan = SetPlan(samples=10, kinds=("planning",), cells=list(cells))
+    assert plan.cells == cells and plan.to_dict()["cells"] == list(cells)
+    with pytest.raises(Exception, match="unknown cell"):
+        SetPlan(samples=10, cells=("sod-eazy",))

@@ -184,3 +184,26 @@ def test_ids_pretokenizer_keeps_a_scene_id_whole():
     assert len(byte("pick blue_cube_2")["input_ids"]) > 2  # GPT-2's split: ' blue', '_', 'cube', '_', '2'
     with pytest.raises(ValueError, match="unknown pretokenizer"):
         train_tokenizer(texts, pretokenizer="words")
+
+
+def test_idtail_pretokenizer_splits_an_id_after_its_first_word():
+    from gsr_sym.train.tokenizer import train_tokenizer
+
+    texts = ["on table: blue_cube_2\nin blue_box: red_cube_1\npick blue_cube_2"] * 50
+    tok = train_tokenizer(texts, vocab_size=400, pretokenizer="idtail")
+    assert [tok.decode([i]) for i in tok("pick blue_cube_2")["input_ids"]] == ["pick", " blue", "_cube_2"]
+
+
+def test_cell_and_action_weights_repeat_rows_deterministically(data):
+    from gsr_sym.train.config import DataSpec
+    from gsr_sym.train.data import answer_word, load_rows
+
+    plain = load_rows(DataSpec(folders=(str(data),)))
+    spec = DataSpec(folders=(str(data),), cell_weights={"sod-easy": 3.0}, action_weights={"place": 0.5})
+    heavy = load_rows(spec)
+    assert heavy == load_rows(spec)  # seeded
+    count = lambda rows, f: sum(1 for r in rows if f(r))  # noqa: E731
+    easy = lambda r: r["cell"] == "sod-easy" and answer_word(r) != "place"  # noqa: E731
+    other_place = lambda r: r["cell"] != "sod-easy" and answer_word(r) == "place"  # noqa: E731
+    assert count(heavy, easy) == 3 * count(plain, easy) > 0
+    assert 0 < count(heavy, other_place) < count(plain, other_place)

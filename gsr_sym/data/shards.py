@@ -55,10 +55,18 @@ class SetPlan:
     variants: int = 0
     #: planning samples in a policy template's form ("compact"; "": the engine's own prompt)
     prompt: str = ""
+    #: scenes of these GSR-Bench cells only, in turn (empty: all nine)
+    cells: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kinds", tuple(self.kinds))
+        object.__setattr__(self, "cells", tuple(self.cells))
+        from gsr_sym.bench.generate import CELLS
         from gsr_sym.data.samples import KINDS
+
+        unknown = [c for c in self.cells if c not in CELLS]
+        if unknown:
+            raise DataError(f"unknown cell '{unknown[0]}'; known: {', '.join(CELLS)}", where="cells")
 
         bad = [k for k in self.kinds if k not in KINDS]
         if bad:
@@ -70,11 +78,12 @@ class SetPlan:
         """The plan as config.json holds it; the options added later appear only when set, so an
         existing set's config.json (and manifest) stays byte-identical."""
         d = asdict(self)
-        for key, default in (("kinds", ()), ("variants", 0), ("prompt", "")):
+        for key, default in (("kinds", ()), ("variants", 0), ("prompt", ""), ("cells", ())):
             if d[key] == default:
                 del d[key]
-        if "kinds" in d:
-            d["kinds"] = list(d["kinds"])
+        for key in ("kinds", "cells"):
+            if key in d:
+                d[key] = list(d[key])
         return d
 
     @property
@@ -157,7 +166,8 @@ def make_shard(out: str | Path, plan: SetPlan, i: int) -> dict[str, Any]:
     scenes = []
     for s in plan.scene_range(i):
         rows, stats = scene_samples(plan.seed, s, cache, quota=plan.quota(s), intermediate=plan.intermediate,
-                                    kinds=plan.kinds, variants=plan.variants, prompt=plan.prompt)
+                                    kinds=plan.kinds, variants=plan.variants, prompt=plan.prompt,
+                                    cells=plan.cells)
         for r in rows:
             if r["id"] in seen:
                 continue

@@ -47,11 +47,12 @@ def eval_hashes() -> frozenset[str]:
     return frozenset(content_hash(generate(c, s).graph) for c in CELLS for s in range(SEEDS_PER_CELL))
 
 
-def scene_task(seed: int, index: int) -> Task:
-    """Training scene ``index`` of dataset seed ``seed``: cells in turn, seeds from FIRST_SEED up,
-    skipping any scene whose content equals an evaluation scene."""
-    cell = CELLS[index % len(CELLS)]
-    k = FIRST_SEED + seed * SEED_STRIDE + index // len(CELLS)
+def scene_task(seed: int, index: int, cells: tuple[str, ...] = ()) -> Task:
+    """Training scene ``index`` of dataset seed ``seed``: cells in turn (``cells``, or all nine),
+    seeds from FIRST_SEED up, skipping any scene whose content equals an evaluation scene."""
+    cells = cells or CELLS
+    cell = cells[index % len(cells)]
+    k = FIRST_SEED + seed * SEED_STRIDE + index // len(cells)
     task = generate(cell, k)
     while content_hash(task.graph) in eval_hashes():
         k += SEED_STRIDE // 2

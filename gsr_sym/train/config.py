@@ -75,6 +75,11 @@ class DataSpec:
     split: str = "train"
     max_samples: int | None = None
     seed: int = 0
+    #: how often a training row is taken, by GSR-Bench cell (``{"sod-easy": 4.0}``; 1 where not named):
+    #: 2.5 takes a row twice and a seeded half of the rows a third time, 0.25 a seeded quarter of them
+    cell_weights: dict[str, float] = field(default_factory=dict)
+    #: the same by the answer's first word (``pick``, ``place``, ``open``, ``close``, ``END`` …); the two multiply
+    action_weights: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, slots=True)

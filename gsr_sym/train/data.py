@@ -44,9 +44,31 @@ def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...
     if not rows:
         raise TrainError(f"no rows of split '{split}' and kinds {list(kinds)}", where=", ".join(spec.folders))
     rows.sort(key=lambda r: r["id"])  # a stable order before the seeded shuffle: folders may be listed any way
+    if split == spec.split and (spec.cell_weights or spec.action_weights):
+        rows = weighted(rows, spec)
     random.Random(spec.seed).shuffle(rows)
     limit = limit if limit is not None else spec.max_samples
     return rows[:limit] if limit else rows
+
+
+def answer_word(row: dict[str, Any]) -> str:
+    """The first word of a row's answer (the assistant turn): ``pick``, ``place``, ``END`` …"""
+    words = row["messages"][-1]["content"].split()
+    return words[0] if words else ""
+
+
+def weighted(rows: list[dict[str, Any]], spec: DataSpec) -> list[dict[str, Any]]:
+    """``rows`` with each row taken ``w = cell_weights[cell] * action_weights[answer word]`` times
+    (1 for a name not given): ``int(w)`` copies and one more with probability ``w - int(w)``, drawn
+    from the row's id and the seed, so a weighted set is the same on every run."""
+    out = []
+    for r in rows:
+        w = spec.cell_weights.get(r.get("cell", ""), 1.0) * spec.action_weights.get(answer_word(r), 1.0)
+        n = int(w)
+        if w - n > 0 and random.Random(f"{spec.seed}/{r['id']}").random() < w - n:
+            n += 1
+        out += [r] * n
+    return out
 
 
 def sft_records(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:

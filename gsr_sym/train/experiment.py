@@ -89,6 +89,12 @@ DATA_SCENES = 1000
 DATA_PER_SCENE = 80
 
 
+#: a second set of FOCUS_SCENES scenes of the bar's two cells only (dataset seed 1, so none is a scene
+#: of the first set), the same samples otherwise: SFT weights the cells and answers (configs/cpu-sft.toml)
+FOCUS_SCENES = 400
+FOCUS_CELLS = ("sod-easy", "sas-simple")
+
+
 def data_plan() -> "Any":
     from gsr_sym.data import SetPlan
 
@@ -96,10 +102,26 @@ def data_plan() -> "Any":
                    variants=1, prompt="compact")
 
 
+def focus_plan() -> "Any":
+    from gsr_sym.data import SetPlan
+
+    return SetPlan(samples=FOCUS_SCENES * DATA_PER_SCENE, seed=1, per_scene=DATA_PER_SCENE, kinds=("planning",),
+                   variants=1, prompt="compact", cells=FOCUS_CELLS)
+
+
+#: the data folders of a run, by plan
+DATA_FOLDERS = {"data": data_plan, "data-focus": focus_plan}
+
+
 def stage_data(out: Path, workers: int = 2) -> None:
     from gsr_sym.data import run
 
-    run(out / "data", data_plan(), workers=workers, progress=False)
+    for name, plan in DATA_FOLDERS.items():
+        run(out / name, plan(), workers=workers, progress=False)
+
+
+def _folders(out: Path) -> tuple[str, ...]:
+    return tuple(str(out / name) for name in DATA_FOLDERS)
 
 
 def stage_sft(out: Path, config: str) -> None:
@@ -108,7 +130,7 @@ def stage_sft(out: Path, config: str) -> None:
 
     if not (out / "sft" / "final" / "gsr_policy.json").is_file():
         cfg = load_sft(config, out=str(out / "sft"))
-        run_sft(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
+        run_sft(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=_folders(out))))
 
 
 def stage_grpo(out: Path, config: str) -> None:
@@ -117,7 +139,7 @@ def stage_grpo(out: Path, config: str) -> None:
 
     if not (out / "grpo" / "final" / "gsr_policy.json").is_file():
         cfg = load_grpo(config, out=str(out / "grpo"), init=str(out / "sft" / "final"))
-        run_grpo(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
+        run_grpo(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=_folders(out))))
 
 
 def stage_eval(out: Path, only: Sequence[str] = (), max_workers: int | None = None) -> None:

@@ -27,9 +27,12 @@ CHAT_TEMPLATE = (
 )
 
 
-#: pre-tokenizers: "bytelevel" (GPT-2's: ``blue_cube_2`` is split at ``_`` and digits before BPE) or
-#: "ids" (split only at spaces, ``:`` and ``,``, so BPE may learn a scene id as one token)
-PRETOKENIZERS = ("bytelevel", "ids")
+#: pre-tokenizers: "bytelevel" (GPT-2's: ``blue_cube_2`` is split at ``_`` and digits before BPE),
+#: "ids" (split only at spaces, ``:`` and ``,``, so BPE may learn a scene id as one token) or
+#: "idtail" (as "ids", but an id's first word is split from the rest: `` blue`` + ``_cube_2``, so the
+#: colour is a token shared by every id of that colour and the rest of the id may be one token)
+PRETOKENIZERS = ("bytelevel", "ids", "idtail")
+_SPLITS = {"ids": r" ?[^\s:,]+|[:,]|\s+", "idtail": r" ?[^\s:,_]+|_[^\s:,]+|[:,]|\s+"}
 
 
 def train_tokenizer(texts: Iterable[str], *, vocab_size: int = 1024, out: str | Path | None = None,
@@ -39,9 +42,9 @@ def train_tokenizer(texts: Iterable[str], *, vocab_size: int = 1024, out: str | 
     from transformers import PreTrainedTokenizerFast
 
     tok = Tokenizer(models.BPE())
-    if pretokenizer == "ids":
+    if pretokenizer in _SPLITS:
         tok.pre_tokenizer = pre_tokenizers.Sequence([
-            pre_tokenizers.Split(Regex(r" ?[^\s:,]+|[:,]|\s+"), behavior="isolated"),
+            pre_tokenizers.Split(Regex(_SPLITS[pretokenizer]), behavior="isolated"),
             pre_tokenizers.ByteLevel(add_prefix_space=False, use_regex=False)])
     elif pretokenizer == "bytelevel":
         tok.pre_tokenizer = pre_tokenizers.ByteLevel(add_prefix_space=False)
