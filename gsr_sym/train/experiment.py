@@ -2,9 +2,12 @@
 
 Stages (each skipped when its output exists, each resumable inside):
 
-1. ``data``: the data engine's planning samples of 1,500 training scenes (seed 0): every decision
-   point of every trajectory, one augmented copy each, in the compact prompt (:func:`data_plan`);
-2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples);
+1. ``data``: the data engine's planning samples of 1,000 training scenes of all nine cells (seed 0)
+   and of 400 more of the bar's two cells, sod-easy and sas-simple (seed 1): every decision point of
+   every trajectory, one augmented copy each, in the compact prompt (:func:`data_plan`,
+   :func:`focus_plan`; folders ``data`` and ``data-focus``);
+2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples, weighted by
+   cell and answer);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
 4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random and the planner on all 180
    tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 3 tasks of every cell with a short
