@@ -2,9 +2,12 @@
 
 Stages (each skipped when its output exists, each resumable inside):
 
-1. ``data``: the data engine's planning samples of 1,500 training scenes (seed 0): every decision
-   point of every trajectory, one augmented copy each, in the compact prompt (:func:`data_plan`);
-2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples);
+1. ``data``: the data engine's planning samples of 1,000 training scenes of all nine cells (seed 0)
+   and of 400 more of the bar's two cells, sod-easy and sas-simple (seed 1): every decision point of
+   every trajectory, one augmented copy each, in the compact prompt (:func:`data_plan`,
+   :func:`focus_plan`; folders ``data`` and ``data-focus``);
+2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples, weighted by
+   cell and answer);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
 4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random and the planner on all 180
    tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 3 tasks of every cell with a short
@@ -89,6 +92,12 @@ DATA_SCENES = 1000
 DATA_PER_SCENE = 80
 
 
+#: a second set of FOCUS_SCENES scenes of the bar's two cells only (dataset seed 1, so none is a scene
+#: of the first set), the same samples otherwise: SFT weights the cells and answers (configs/cpu-sft.toml)
+FOCUS_SCENES = 400
+FOCUS_CELLS = ("sod-easy", "sas-simple")
+
+
 def data_plan() -> "Any":
     from gsr_sym.data import SetPlan
 
@@ -96,10 +105,26 @@ def data_plan() -> "Any":
                    variants=1, prompt="compact")
 
 
+def focus_plan() -> "Any":
+    from gsr_sym.data import SetPlan
+
+    return SetPlan(samples=FOCUS_SCENES * DATA_PER_SCENE, seed=1, per_scene=DATA_PER_SCENE, kinds=("planning",),
+                   variants=1, prompt="compact", cells=FOCUS_CELLS)
+
+
+#: the data folders of a run, by plan
+DATA_FOLDERS = {"data": data_plan, "data-focus": focus_plan}
+
+
 def stage_data(out: Path, workers: int = 2) -> None:
     from gsr_sym.data import run
 
-    run(out / "data", data_plan(), workers=workers, progress=False)
+    for name, plan in DATA_FOLDERS.items():
+        run(out / name, plan(), workers=workers, progress=False)
+
+
+def _folders(out: Path) -> tuple[str, ...]:
+    return tuple(str(out / name) for name in DATA_FOLDERS)
 
 
 def stage_sft(out: Path, config: str) -> None:
@@ -108,7 +133,7 @@ def stage_sft(out: Path, config: str) -> None:
 
     if not (out / "sft" / "final" / "gsr_policy.json").is_file():
         cfg = load_sft(config, out=str(out / "sft"))
-        run_sft(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
+        run_sft(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=_folders(out))))
 
 
 def stage_grpo(out: Path, config: str) -> None:
@@ -117,7 +142,7 @@ def stage_grpo(out: Path, config: str) -> None:
 
     if not (out / "grpo" / "final" / "gsr_policy.json").is_file():
         cfg = load_grpo(config, out=str(out / "grpo"), init=str(out / "sft" / "final"))
-        run_grpo(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=(str(out / "data"),))))
+        run_grpo(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=_folders(out))))
 
 
 def stage_eval(out: Path, only: Sequence[str] = (), max_workers: int | None = None) -> None:
