@@ -369,30 +369,24 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         for k in range(1, top + 1):
             static.add(("succ", COUNTS[k - 1], COUNTS[k]))
             static.add(("positive", COUNTS[k]))
-    if counted:
-        n_on: dict[str, int] = {}
-        for e in graph.edges:
-            if e.relation == "ontop" and ids[e.target] in counted:
-                n_on[ids[e.target]] = n_on.get(ids[e.target], 0) + 1
-        for x, cap in counted.items():
-            k = n_on.get(x, 0)
+    # counted room: how many things stand on each counted support and are inside each counted container
+    rooms = ((counted, [ids[e.target] for e in graph.edges if e.relation == "ontop"], "level", "within",
+              "stand on"),
+             (capped, list(contained.values()), "inner-level", "inner-within", "are inside"))
+    for caps, holders, level, within, verb in rooms:
+        if not caps:
+            continue
+        n_by: dict[str, int] = {}
+        for h in holders:
+            if h in caps:
+                n_by[h] = n_by.get(h, 0) + 1
+        for x, cap in caps.items():
+            k = n_by.get(x, 0)
             if k > cap:
-                raise CompileError(f"{k} things stand on {names[x]}; a {cats[names[x]].name} holds {cap}",
+                raise CompileError(f"{k} things {verb} {names[x]}; a {cats[names[x]].name} holds {cap}",
                                    where=f"node '{names[x]}'")
-            fluent.add(("level", x, COUNTS[k]))
-            static.update(("within", x, COUNTS[m]) for m in range(1, cap + 1))
-    if capped:
-        n_in: dict[str, int] = {}
-        for c in contained.values():
-            if c in capped:
-                n_in[c] = n_in.get(c, 0) + 1
-        for x, cap in capped.items():
-            k = n_in.get(x, 0)
-            if k > cap:
-                raise CompileError(f"{k} things are inside {names[x]}; a {cats[names[x]].name} holds {cap}",
-                                   where=f"node '{names[x]}'")
-            fluent.add(("inner-level", x, COUNTS[k]))
-            static.update(("inner-within", x, COUNTS[m]) for m in range(1, cap + 1))
+            fluent.add((level, x, COUNTS[k]))
+            static.update((within, x, COUNTS[m]) for m in range(1, cap + 1))
     held = ids[graph.holding] if graph.holding else None
     if held is not None:
         if not cats[graph.holding].movable:  # type: ignore[index]

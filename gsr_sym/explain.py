@@ -84,30 +84,20 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
                 f"({a_noun(types.get(x, '?'))})")
     if p == "fits":  # household: what goes into what, by size
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; it does not fit inside {w(args[1])} ({a_noun(types.get(args[1], '?'))})"
-    if p == "level":  # household: a support of counted room (a tray holds 3)
-        on = sum(1 for a in state if a[0] == "ontop" and a[2] == x)
-        cap = sum(1 for a in state if a[0] == "within" and a[1] == x)
-        if on >= cap and not verb.startswith("pick"):
-            return f"{w(x)} already holds {on} thing{'' if on == 1 else 's'} (its capacity); {verb} needs room on it"
-        return f"{w(x)} holds {on} thing{'' if on == 1 else 's'} on top, not {args[1].removeprefix('count')}"
-    if p == "uncounted":
-        cap = sum(1 for a in state if a[0] == "within" and a[1] == x)
-        return (f"{w(x)} is {a_noun(types.get(x, '?'))}, which counts what stands on it (it holds {cap}); "
-                f"{verb} is for a support that does not count")
-    if p == "within":
-        return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things on top"
-    if p == "inner-level":  # household: a container of counted room (a bowl holds 3)
-        n_in = sum(1 for a in state if a[0] == "inside" and a[2] == x)
-        cap = sum(1 for a in state if a[0] == "inner-within" and a[1] == x)
-        if n_in >= cap and not verb.startswith("pick"):
-            return f"{w(x)} already holds {n_in} thing{'' if n_in == 1 else 's'} (its capacity); {verb} needs room in it"
-        return f"{w(x)} holds {n_in} thing{'' if n_in == 1 else 's'} inside, not {args[1].removeprefix('count')}"
-    if p == "inner-uncounted":
-        cap = sum(1 for a in state if a[0] == "inner-within" and a[1] == x)
-        return (f"{w(x)} is {a_noun(types.get(x, '?'))}, which counts what is inside it (it holds {cap}); "
-                f"{verb} is for a container that does not count")
-    if p == "inner-within":
-        return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things inside"
+    room = _ROOM.get(p)
+    if room is not None:  # household: counted room on a support (a tray holds 3) or in a container (a bowl 3)
+        rel, within, where_, what, kind = room
+        n = sum(1 for a in state if a[0] == rel and a[2] == x)
+        cap = sum(1 for a in state if a[0] == within and a[1] == x)
+        if p in _UNCOUNTED:
+            return (f"{w(x)} is {a_noun(types.get(x, '?'))}, which counts {what} (it holds {cap}); "
+                    f"{verb} is for a {kind} that does not count")
+        if p == within:
+            return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things {where_}"
+        if n >= cap and not verb.startswith("pick"):
+            return (f"{w(x)} already holds {n} thing{'' if n == 1 else 's'} (its capacity); {verb} needs room "
+                    f"{'on' if rel == 'ontop' else 'in'} it")
+        return f"{w(x)} holds {n} thing{'' if n == 1 else 's'} {where_}, not {args[1].removeprefix('count')}"
     if p in ("succ", "zero", "positive"):
         return f"({' '.join((p, *args))}) does not hold: the counts do not follow"
     if p == "apart":  # household: placed next to one other thing at a time
@@ -141,3 +131,12 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
     if word:
         return f"{w(x)} is not {word}"
     return f"({' '.join((p, *(w(a) for a in args)))}) does not hold"
+
+
+#: counted room (household): predicate -> (the relation counted, its within predicate, where the things
+#: are, what is counted, the kind of object)
+_SUPPORT_ROOM = ("ontop", "within", "on top", "what stands on it", "support")
+_CONTAINER_ROOM = ("inside", "inner-within", "inside", "what is inside it", "container")
+_ROOM = {"level": _SUPPORT_ROOM, "uncounted": _SUPPORT_ROOM, "within": _SUPPORT_ROOM,
+         "inner-level": _CONTAINER_ROOM, "inner-uncounted": _CONTAINER_ROOM, "inner-within": _CONTAINER_ROOM}
+_UNCOUNTED = ("uncounted", "inner-uncounted")

@@ -36,19 +36,27 @@ def test_a_tray_of_capacity_3_takes_3_and_refuses_the_4th():
     assert ("level", "tray_1", "count0") in p.init and ("level", "board_1", "count1") in p.init
     assert {a for a in p.static if a[0] == "within" and a[1] == "tray_1"} == {
         ("within", "tray_1", f"count{k}") for k in (1, 2, 3)}
+    _takes_3_and_refuses_the_4th(p, "tray_1", "place on", "ontop", "place-on-counted", "on")
+
+
+def _takes_3_and_refuses_the_4th(p, holder: str, verb: str, relation: str, schema: str, room: str):
+    """Cups 1-4 into ``holder`` (capacity 3): the counts filled in, the 4th refused in scene-graph
+    words, no count atom as an edge or a state.  Returns the verifier and the plan."""
     v = Verifier(p)
-    plan = [s for k in (1, 2, 3, 4) for s in (f"pick cup_{k}", "place on tray_1")]
+    plan = [s for k in (1, 2, 3, 4) for s in (f"pick cup_{k}", f"{verb} {holder}")]
     r = v.verify(plan)
     assert [s.valid for s in r.steps] == [True] * 7 + [False]
-    assert r.steps[5].action == "(place-on-counted cup_3 tray_1 count2 count3)"   # the counts are filled in
+    assert r.steps[5].action == f"({schema} cup_3 {holder} count2 count3)"   # the counts are filled in
     bad = r.steps[7]
-    assert bad.error.value == "wrong_order"     # the tray had room before it was filled
-    assert bad.message == "tray_1 already holds 3 things (its capacity); place on needs room on it"
+    assert bad.error.value == "wrong_order"     # it had room before it was filled
+    assert bad.message == f"{holder} already holds 3 things (its capacity); {verb} needs room {room} it"
     # in the scene graph's words only: the count atoms are neither edges nor states
-    assert [str(e) for e in r.steps[5].delta.added_edges] == ["cup_3 ontop tray_1"] and not r.steps[5].delta.states
+    assert [str(e) for e in r.steps[5].delta.added_edges] == [f"cup_3 {relation} {holder}"]
+    assert not r.steps[5].delta.states
     g = r.final_graph
     assert {n.id for n in g.nodes} == {n.id for n in p.graph.nodes} and all(not n.states for n in g.nodes)
-    assert sorted(str(e) for e in g.edges if e.target == "tray_1") == [f"cup_{k} ontop tray_1" for k in (1, 2, 3)]
+    assert sorted(str(e) for e in g.edges if e.target == holder) == [f"cup_{k} {relation} {holder}" for k in (1, 2, 3)]
+    return v, plan
 
 
 def test_a_tray_already_full_in_the_scene_is_missing_a_step_and_a_pick_frees_a_slot():
@@ -219,14 +227,20 @@ def test_the_plan_loop_reports_what_step_by_step_checking_reports(seed):
     plan = _walk(p, seed, 40)
     plan += plan[:20]
     for _ in range(2):
-        report = v.verify(plan)
-        state, seen = p.init, set(p.init)
-        for i, text in enumerate(plan):
-            res = v.step(state, text, index=i, seen=frozenset(seen))
-            assert report.steps[i] == res.report, (seed, i, text)
-            state = res.state
-            seen |= res.added
-        assert report.final_state == state
+        state = _loop_equals_steps(v, p, plan, seed)
+
+
+def _loop_equals_steps(v, p, plan, seed):
+    """verify()'s report equals step() at every step; returns the final state."""
+    report = v.verify(plan)
+    state, seen = p.init, set(p.init)
+    for i, text in enumerate(plan):
+        res = v.step(state, text, index=i, seen=frozenset(seen))
+        assert report.steps[i] == res.report, (seed, i, text)
+        state = res.state
+        seen |= res.added
+    assert report.final_state == state
+    return state
 
 
 def test_the_report_writer_writes_beside_pairs_as_to_graph_does():
@@ -271,19 +285,7 @@ def test_a_bowl_of_capacity_3_takes_3_inside_and_refuses_the_4th():
     assert {a for a in p.static if a[0] == "inner-within" and a[1] == "bowl_1"} == {
         ("inner-within", "bowl_1", f"count{k}") for k in (1, 2, 3)}
     assert ("inner-uncounted", "sink_1") in p.static and ("inner-uncounted", "bowl_1") not in p.static
-    v = Verifier(p)
-    plan = [s for k in (1, 2, 3, 4) for s in (f"pick cup_{k}", "place inside bowl_1")]
-    r = v.verify(plan)
-    assert [s.valid for s in r.steps] == [True] * 7 + [False]
-    assert r.steps[5].action == "(place-inside-counted cup_3 bowl_1 count2 count3)"   # the counts are filled in
-    bad = r.steps[7]
-    assert bad.error.value == "wrong_order"     # the bowl had room before it was filled
-    assert bad.message == "bowl_1 already holds 3 things (its capacity); place inside needs room in it"
-    # in the scene graph's words only: the count atoms are neither edges nor states
-    assert [str(e) for e in r.steps[5].delta.added_edges] == ["cup_3 inside bowl_1"] and not r.steps[5].delta.states
-    g = r.final_graph
-    assert {n.id for n in g.nodes} == {n.id for n in p.graph.nodes} and all(not n.states for n in g.nodes)
-    assert sorted(str(e) for e in g.edges if e.target == "bowl_1") == [f"cup_{k} inside bowl_1" for k in (1, 2, 3)]
+    v, plan = _takes_3_and_refuses_the_4th(p, "bowl_1", "place inside", "inside", "place-inside-counted", "in")
     # the basket holds 6 and the sink any number: both take the fourth cup
     assert v.verify([*plan[:6], "pick cup_4", "place inside basket_1"]).steps[7].action == \
         "(place-inside-counted cup_4 basket_1 count0 count1)"
@@ -375,17 +377,12 @@ def test_the_plan_loop_reports_what_step_by_step_checking_reports_on_counted_con
     walk = _walk(p, seed, 40, verbs=("pick", "place on", "place inside"))
     plan = fixed + walk + walk[:20]
     for _ in range(2):
-        report = v.verify(plan)
-        state, seen = p.init, set(p.init)
-        for i, text in enumerate(plan):
-            res = v.step(state, text, index=i, seen=frozenset(seen))
-            assert report.steps[i] == res.report, (seed, i, text)
-            state = res.state
-            seen |= res.added
-        assert report.final_state == state
+        state = _loop_equals_steps(v, p, plan, seed)
         assert sum(a[2] == "bowl_1" for a in state if a[0] == "inside") <= 2
 
 # -- against unified-planning's simulator ---------------------------------------------------------------
+from test_differential import up_atoms as _up_atoms  # noqa: E402  (UP's state as our atoms)
+
 
 up = pytest.importorskip("unified_planning")
 
@@ -397,17 +394,6 @@ VERB_SCHEMAS = {"pick": (("pick", 0), ("pick-out", 0), ("pick-counted", 0), ("pi
                 "place_next_to": (("place-next-to", 1), ("place-next-to-counted", 1)),
                 "place_inside": (("place-inside", 1), ("place-inside-counted", 1))}
 VERBS = ("pick", "place on", "place next to", "place inside")
-
-
-def _up_atoms(state):
-    values: dict = {}
-    cur = state
-    while cur is not None:
-        for k, val in cur._values.items():
-            values.setdefault(k, val)
-        cur = cur._father
-    return frozenset((fe.fluent().name, *(str(a.object().name) for a in fe.args))
-                     for fe, val in values.items() if val.is_true())
 
 
 @pytest.mark.parametrize("seed", range(8))
