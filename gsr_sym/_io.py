@@ -223,7 +223,7 @@ def read_json(path: str | Path, *, cap: int | None = None, error: type[GsrError]
 
 
 @contextlib.contextmanager
-def paused_gc(size: int, threshold: int = 20_000):
+def paused_gc(size: int, threshold: int = 2_000):
     """Pause the cyclic garbage collector while a large input (``size`` items) is built.
 
     Building a 100k-node graph allocates millions of containers, none of them in a cycle; the

@@ -13,7 +13,7 @@ from __future__ import annotations
 import bisect
 import difflib
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 #: Pools up to this size are searched exhaustively.
 SMALL = 2000
@@ -35,6 +35,33 @@ class Pool(frozenset):
             return self._index
         except AttributeError:
             self._index = Suggester(self)
+            return self._index
+
+
+class Keys:
+    """The keys of a mapping as a pool of names: membership is the mapping's, and the
+    :class:`Suggester` is built on the first suggestion and kept, like a :class:`Pool`'s.  A
+    verifier on a 100k-node scene builds no set of its ids to check a command's."""
+
+    __slots__ = ("_map", "_index")
+
+    def __init__(self, mapping: dict[str, object]) -> None:
+        self._map = mapping
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._map
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._map)
+
+    def __len__(self) -> int:
+        return len(self._map)
+
+    def index(self) -> "Suggester":
+        try:
+            return self._index
+        except AttributeError:
+            self._index = Suggester(self._map)
             return self._index
 
 
@@ -213,7 +240,7 @@ def suggester(candidates: Iterable[str]) -> Suggester:
     """The index of ``candidates`` (cached for collections that are reused)."""
     if isinstance(candidates, Suggester):
         return candidates
-    if type(candidates) is Pool:
+    if type(candidates) is Pool or type(candidates) is Keys:
         return candidates.index()
     if not hasattr(candidates, "__len__"):
         return Suggester(candidates)

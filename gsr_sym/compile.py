@@ -56,6 +56,23 @@ COUNTS = tuple(f"count{k}" for k in range(10))
 
 
 @dataclass(frozen=True, eq=False)
+class Indexed:
+    """What the compiler knows of its initial state that a verifier would otherwise find by a scan
+    of every atom (a 100k-node scene has 600k): the held object, each object's ontop/inside atom,
+    and each openable's guard (the drawer above it, or itself).  Valid for ``init`` and ``static``
+    only: a problem whose sets were replaced (``dataclasses.replace``) is scanned instead."""
+
+    init: frozenset[Atom]
+    static: frozenset[Atom]
+    held: str | None
+    loc: Mapping[str, Atom]
+    guard: Mapping[str, str]
+
+    def fits(self, problem: "Problem") -> bool:
+        return self.init is problem.init and self.static is problem.static
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """A compiled task: typed objects, the initial state, and the goal.
 
@@ -75,6 +92,7 @@ class Problem:
     goal: Ground | None = None
     instruction: str | None = None
     _home: dict[str, Atom | None] = field(default_factory=dict, repr=False)
+    _indexed: Indexed | None = field(default=None, repr=False)
 
     @property
     def domain(self) -> Domain:
@@ -314,16 +332,22 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
              name: str) -> Problem:
     domain, tax = bundle.domain, bundle.taxonomy
     cats: dict[str, Category] = {}
+    node_color: dict[str, str] = {}  # node id -> its colour, lower-cased (the has-color atom's)
+    valid_colors: set[str] = set()
     for n in graph.nodes:
         cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
-    # every palette colour is an object, so a goal may name a colour no node has
-    colors = sorted({c.lower() for n in graph.nodes if (c := n.color)} | {c.lower() for c in tax.colors})
     for n in graph.nodes:
-        c = n.color
-        if c is not None and (not c or not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha()
-                              or not c.isascii()):
-            raise CompileError(f"colour '{shown(c)}' is not a valid name (letters, digits, '_' or '-')",
-                               where=f"node '{shown(n.id)}': attributes.color")
+        c = n.attributes.get("color") if n.attributes else None
+        if not isinstance(c, str):
+            continue
+        if c not in valid_colors:
+            if not c or not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha() or not c.isascii():
+                raise CompileError(f"colour '{shown(c)}' is not a valid name (letters, digits, '_' or '-')",
+                                   where=f"node '{shown(n.id)}': attributes.color")
+            valid_colors.add(c)
+        node_color[n.id] = c.lower()
+    # every palette colour is an object, so a goal may name a colour no node has
+    colors = sorted(set(node_color.values()) | {c.lower() for c in tax.colors})
     ids = _pddl_names(graph, domain, colors)
     names = {v: k for k, v in ids.items()}
     objects = {ids[n.id]: cats[n.id].type for n in graph.nodes}
@@ -395,6 +419,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         fluent.add(("holding", held))
     else:
         fluent.add(("handempty",))
+    guard: dict[str, str] = {}  # openable -> the drawer above it, or itself (the guard atoms)
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
     flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
@@ -439,9 +464,9 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             fluent.add(("opened", x))
         if cat.switchable:
             fluent.add(("turned-on", x) if "on" in states else ("turned-off", x))
-        color = n.color
+        color = node_color.get(n.id)
         if color:
-            static.add(("has-color", x, color.lower()))
+            static.add(("has-color", x, color))
         if n.parts:
             drawers = []
             for p in n.parts:
@@ -452,8 +477,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                     drawers.append(ids[p])
             for upper, lower in zip(drawers, drawers[1:]):
                 static.add(("guard", upper, lower))
+                guard[lower] = upper
             if drawers:
                 static.add(("guard", drawers[0], drawers[0]))
+                guard.setdefault(drawers[0], drawers[0])
     if "fits" in domain.predicates:  # what goes into what (household): by the categories' sizes
         movables = [n for n in graph.nodes if cats[n.id].movable]
         for c in graph.nodes:
@@ -483,11 +510,11 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "
                                    f"{', '.join(REGION_SIDES)}", where=f"node '{n.id}'")
             static.add(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
-    guarded = {a[2] for a in static if a[0] == "guard"}
     for n in graph.nodes:
         x = ids[n.id]
-        if cats[n.id].openable and x not in guarded:
+        if cats[n.id].openable and x not in guard:
             static.add(("guard", x, x))
+            guard[x] = x
     try:
         pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()
     except IndexError:
@@ -497,8 +524,9 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     init = frozenset(static | fluent)
     # what no action changes is static, also full/empty/folded/unfolded (states no meta-skill touches)
     static_facts = frozenset(a for a in init if a[0] in domain.static_predicates)
+    indexed = Indexed(init, static_facts, held, home, guard if "guard" in domain.static_predicates else {})
     problem = Problem(pddl_name, bundle, graph, objects, init, static_facts, names, ids,
-                      instruction=instruction, _home={x: home.get(x) for x in objects})
+                      instruction=instruction, _home={x: home.get(x) for x in objects}, _indexed=indexed)
     return problem.with_goal(goal, instruction) if goal is not None else problem
 
 

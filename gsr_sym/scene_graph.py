@@ -223,7 +223,9 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
                 problems.append(f"edge '{_e(e)}': no node '{shown(end)}'{_hint(problems, end, index)}")
         if e.source == e.target:
             problems.append(f"edge '{_e(e)}': relates a node to itself")
-        seen.setdefault(canonical_edge(e.source, e.relation, e.target), None)
+        rel = e.relation
+        # an edge already in its canonical direction is kept, not rebuilt
+        seen.setdefault(e if rel == "ontop" or rel == "inside" else canonical_edge(e.source, rel, e.target), None)
     problems += consistency_problems(index, tuple(seen), holding)
     if problems:
         raise SceneGraphError(_listing(problems))

@@ -37,7 +37,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
-from gsr_sym._suggest import Pool
+from gsr_sym._suggest import Keys, Pool
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
 from gsr_sym.compile import PREDICATE_STATES, SG_RELATIONS, Problem, _beside_edge
 from gsr_sym.delta import Delta, StateChange
@@ -199,7 +199,7 @@ class _Where:
 
     __slots__ = ("held", "loc")
 
-    def __init__(self, held: str | None, loc: dict[str, Atom]) -> None:
+    def __init__(self, held: str | None, loc: "dict[str, Atom] | _Layered") -> None:
         self.held = held
         self.loc = loc
 
@@ -216,7 +216,7 @@ class _Where:
 
     def after(self, add: Iterable[Atom], removed: Iterable[Atom], *, in_place: bool = False) -> "_Where":
         """The index after a step (a new object unless ``in_place``)."""
-        held, loc = self.held, (self.loc if in_place else dict(self.loc))
+        held, loc = self.held, (self.loc if in_place else self.loc.copy())
         for a in removed:
             p = a[0]
             if p == "holding":
@@ -234,6 +234,55 @@ class _Where:
             return self
         return _Where(held, loc)
 
+
+class _Layered:
+    """The where-index of a plan on a large scene: the plan's changes over the initial index
+    (shared, never written), so a plan does not copy an entry per object.  ``None`` above marks
+    an entry removed.  The mapping methods the plan loop and :class:`_Where` use."""
+
+    __slots__ = ("base", "top")
+
+    def __init__(self, base: Mapping[str, Atom], top: dict[str, Atom | None] | None = None) -> None:
+        self.base = base
+        self.top: dict[str, Atom | None] = {} if top is None else top
+
+    def get(self, key: str, default: Any = None) -> Any:
+        top = self.top
+        if key in top:
+            v = top[key]
+            return default if v is None else v
+        return self.base.get(key, default)
+
+    def __contains__(self, key: object) -> bool:
+        return self.get(key, _MISSING) is not _MISSING  # type: ignore[arg-type]
+
+    def __getitem__(self, key: str) -> Atom:
+        v = self.get(key, _MISSING)
+        if v is _MISSING:
+            raise KeyError(key)
+        return v
+
+    def __setitem__(self, key: str, value: Atom) -> None:
+        self.top[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        self[key]  # KeyError when absent, as a dict's
+        self.top[key] = None
+
+    def pop(self, key: str, default: Any = None) -> Any:
+        v = self.get(key, _MISSING)
+        if v is _MISSING:
+            return default
+        self.top[key] = None
+        return v
+
+    def copy(self) -> "_Layered":
+        return _Layered(self.base, dict(self.top))
+
+
+#: a plan on a where-index of more objects than this layers its changes over it (:class:`_Layered`)
+#: instead of copying it: a dict copy of 100k entries costs more than the plan's steps
+LAYER_AT = 20_000
 
 _PICK, _PLACE, _FIXED = 0, 1, 2
 _MISSING: Any = object()
@@ -327,18 +376,16 @@ class Verifier:
         self._ids = problem.ids
         self._names = problem.names
         # pools that keep their own "did you mean" index: one verifier per scene never rebuilds one
-        self._id_set = Pool(problem.ids)
-        self._pddl_set = frozenset(problem.names)
-        # a ground PDDL action may also name count objects (household: a tray's level), never a command
-        names = self._id_set | self._pddl_set
-        if "level" in d.predicates:
-            names |= {x for x, t in problem.objects.items() if t == "count"}
-        self._all_names = Pool(names)
+        self._id_set = Keys(problem.ids)
+        self._all_names: Pool | None = None  # built by the first ground PDDL action that needs it
         self._types = problem.objects
-        self._guard: dict[str, str] = {}
-        for a in problem.static:
-            if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
-                self._guard[a[2]] = a[1]
+        indexed = problem._indexed if problem._indexed is not None and problem._indexed.fits(problem) else None
+        self._indexed = indexed
+        self._guard: dict[str, str] = dict(indexed.guard) if indexed is not None else {}
+        if indexed is None:
+            for a in problem.static:
+                if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
+                    self._guard[a[2]] = a[1]
         self._grounded_cache: dict[tuple[str, tuple[str, ...]], Grounded] = {}
         self._grounders: dict[str, Any] = {}
         self._parsed: dict[str, Parsed] = {}
@@ -731,8 +778,19 @@ class Verifier:
         if parsed.status is ParseStatus.HALLUCINATION and isinstance(parsed.command, PDDLCall):
             from gsr_sym.actions import _check_ids
 
-            parsed = _check_ids(parsed.text, parsed.command, self._all_names)
+            parsed = _check_ids(parsed.text, parsed.command, self._pddl_names())
         return parsed
+
+    def _pddl_names(self) -> Pool:
+        """Every name a ground PDDL action may use: node ids, PDDL names and (household) the count
+        objects of a tray's level, never a command's."""
+        if self._all_names is None:
+            p = self.problem
+            names = set(p.ids) | set(p.names)
+            if "level" in p.domain.predicates:
+                names |= {x for x, t in p.objects.items() if t == "count"}
+            self._all_names = Pool(names)
+        return self._all_names
 
     def _delta(self, add: frozenset[Atom], removed: frozenset[Atom], held_before: str | None,
                moved: dict[str, Atom | None], after: _Where) -> Delta:
@@ -813,7 +871,9 @@ class Verifier:
         if state is None:
             w0 = self._initial_where
             if w0 is None:
-                w0 = self._initial_where = _Where.of(self.initial)
+                ix = self._indexed
+                # the compiler's index when it has one: no scan of every atom of the state
+                w0 = self._initial_where = _Where.of(self.initial) if ix is None else _Where(ix.held, ix.loc)
         else:
             w0 = _Where.of(state)
         start = self.initial if state is None else frozenset(state)
@@ -821,7 +881,7 @@ class Verifier:
         init_prog = self.score(state)[0]
         seen = _Seen(start)
         seen_new = seen.new
-        where = _Where(w0.held, dict(w0.loc))
+        where = _Where(w0.held, dict(w0.loc) if len(w0.loc) <= LAYER_AT else _Layered(w0.loc))
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
         ended = False

@@ -672,3 +672,91 @@ def test_goal_ids_in_any_case_still_name_the_object():
         assert compile_graph(graph, goal=goal).goal is not None
     v = Verifier(compile_graph(graph, goal="(holding red_cube_1)"))
     assert v.verify(["pick Red_Cube_1"]).goal_satisfied
+
+
+def test_the_compilers_index_is_what_a_scan_of_the_state_finds():
+    """The verifier takes the held object, each object's location and the guards from the
+    compiler instead of scanning every atom; on random scenes (drawers, lids, a held object)
+    they must be what the scan finds, and a problem whose state was replaced is scanned."""
+    from gsr_sym.random_scenes import random_plan, random_scene
+    from gsr_sym.verify import _Where
+
+    for t in range(12):
+        problem = compile_graph(random_scene(700 + t, 10 + 4 * t))
+        ix = problem._indexed
+        assert ix is not None and ix.fits(problem)
+        scan = _Where.of(problem.init)
+        assert (ix.held, dict(ix.loc)) == (scan.held, scan.loc)
+        guards: dict[str, str] = {}
+        for a in problem.static:
+            if a[0] == "guard" and (a[2] not in guards or a[1] != a[2]):
+                guards[a[2]] = a[1]
+        assert dict(ix.guard) == guards and Verifier(problem)._guard == guards
+        v = Verifier(problem)
+        state = v.initial
+        for cmd in random_plan(problem, t, 12, p_valid=0.9):
+            state = v.step(state, cmd).state
+        moved = dataclasses.replace(problem, init=frozenset(state))
+        assert not moved._indexed.fits(moved)
+        plan = random_plan(moved, t + 1, 12, p_valid=0.9)
+        got = Verifier(moved).verify(plan)
+        assert got.final_state == Verifier(problem).verify(plan, state=state).final_state
+
+
+def test_a_layered_where_index_behaves_as_a_dict():
+    import random
+
+    from gsr_sym.verify import _MISSING, _Layered
+
+    rng = random.Random(0)
+    for _ in range(200):
+        base = {f"o{i}": ("ontop", f"o{i}", "t") for i in range(rng.randrange(8))}
+        d, lay = dict(base), _Layered(dict(base))
+        frozen = dict(base)
+        for _ in range(30):
+            k = f"o{rng.randrange(10)}"
+            op = rng.randrange(6)
+            if op == 0:
+                d[k] = lay[k] = ("inside", k, "b")
+            elif op == 1:
+                assert d.pop(k, None) == lay.pop(k, None)
+            elif op == 2:
+                if k in d:
+                    del d[k]
+                    del lay[k]
+                else:
+                    with pytest.raises(KeyError):
+                        del lay[k]
+            elif op == 3:
+                assert d.get(k, _MISSING) is lay.get(k, _MISSING) or d.get(k) == lay.get(k)
+                assert (k in d) == (k in lay)
+            elif op == 4:
+                copy = lay.copy()
+                copy[k] = ("ontop", k, "x")
+                assert lay.get(k) == d.get(k)
+            else:
+                if k in d:
+                    assert lay[k] == d[k]
+                else:
+                    with pytest.raises(KeyError):
+                        lay[k]
+        assert lay.base == frozen  # the shared index is never written
+        assert {k: lay.get(k) for k in [f"o{i}" for i in range(10)]} == {k: d.get(k) for k in [f"o{i}" for i in range(10)]}
+
+
+def test_plans_on_a_layered_where_index_give_the_same_reports(monkeypatch):
+    """A large scene's plan layers its changes over the initial where-index; forced on small
+    scenes, every report must be the one the copied index gives."""
+    import gsr_sym.verify as verify_mod
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    for t in range(10):
+        graph = random_scene(800 + t, 12 + 3 * t)
+        problem = compile_graph(graph, goal=random_goal(graph, t))
+        plans = [random_plan(problem, 17 * t + j, 30, p_valid=0.9) for j in range(3)]
+        monkeypatch.setattr(verify_mod, "LAYER_AT", 10**9)
+        want = [Verifier(problem).verify(p) for p in plans]
+        monkeypatch.setattr(verify_mod, "LAYER_AT", 0)
+        got = [Verifier(problem).verify(p) for p in plans]
+        for a, b in zip(want, got):
+            assert a.steps == b.steps and a.final_state == b.final_state

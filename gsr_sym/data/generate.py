@@ -155,19 +155,22 @@ def _order(pools: dict[str, list[Base]], quota: int) -> Iterator[Base]:
 
 def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPLES_PER_SCENE,
                   intermediate: bool = True, kinds: tuple[str, ...] = (), variants: int = 0,
-                  prompt: str = "", cells: tuple[str, ...] = ()) -> tuple[list[dict[str, Any]], SceneStats]:
+                  prompt: str = "", cells: tuple[str, ...] = (), orders: str = "swaps",
+                  reorders: int = 3) -> tuple[list[dict[str, Any]], SceneStats]:
     """The samples of scene ``index`` of dataset seed ``seed`` (at most ``quota``), deduplicated.
 
     ``kinds``: only these sample kinds (all six when empty); ``variants``: at most this many
     augmentation variants per base sample (all of the paper's factors when 0), a different
     subset for each base; ``prompt``: ``"compact"`` writes planning samples in the compact
     policy template's form (gsr_sym/policy/templates/compact.toml); ``cells``: the scenes of these
-    GSR-Bench cells only, in turn (all nine when empty).  The defaults give the engine's original
-    samples, byte for byte.
+    GSR-Bench cells only, in turn (all nine when empty); ``orders``: how other orders of the plan
+    are found (:func:`~gsr_sym.data.trajectories.reorderings`), at most ``reorders`` of them.  The defaults give the engine's
+    original samples, byte for byte.
     """
     task = scene_task(seed, index, tuple(cells))
     rng = random.Random(f"gsr-sym/data/{seed}/{index}")
-    problem, trajectories = build_trajectories(task, cache, rng, intermediate=intermediate)
+    problem, trajectories = build_trajectories(task, cache, rng, intermediate=intermediate, orders=orders,
+                                               reorders=reorders)
     scene_id = content_hash(task.graph)
     if not trajectories:
         return [], SceneStats(index, task.id, scene_id, 0, 0, "no plan")

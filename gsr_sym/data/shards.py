@@ -29,8 +29,8 @@ from typing import Any
 from gsr_sym._io import write_atomic
 from gsr_sym.data.augment import END_STATES, GROUNDING_TEMPLATES, NAMINGS, PHRASINGS, SHUFFLES
 from gsr_sym.data.generate import FACTORS, GENERATOR_VERSION, SAMPLES_PER_SCENE, SHARES, scene_samples
-from gsr_sym.data.trajectories import FIRST_SEED, SEED_STRIDE, PlanCache
-from gsr_sym.errors import GsrError
+from gsr_sym.data.trajectories import FIRST_SEED, ORDERS, SEED_STRIDE, PlanCache
+from gsr_sym.errors import GsrError, shown
 
 SCENES_PER_SHARD = 8
 
@@ -57,6 +57,11 @@ class SetPlan:
     prompt: str = ""
     #: scenes of these GSR-Bench cells only, in turn (empty: all nine)
     cells: tuple[str, ...] = ()
+    #: how a plan's other orders are found: "swaps" (two blocks of an accepted order swapped) or
+    #: "shuffled" (its runs of pick/place pairs in random orders first: docs/data.md#trajectories)
+    orders: str = "swaps"
+    #: at most this many other orders of each plan
+    reorders: int = 3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kinds", tuple(self.kinds))
@@ -73,12 +78,18 @@ class SetPlan:
             raise DataError(f"unknown sample kind '{bad[0]}'; known: {', '.join(KINDS)}", where="kinds")
         if self.variants < 0:
             raise DataError("variants must be >= 0", where="variants")
+        if not 0 <= self.reorders <= 64:
+            raise DataError(f"reorders must be 0 … 64, got {self.reorders}", where="reorders")
+        if self.orders not in ORDERS:
+            raise DataError(f"orders must be one of {', '.join(ORDERS)}, got '{shown(str(self.orders))}'",
+                            where="orders")
 
     def to_dict(self) -> dict[str, Any]:
         """The plan as config.json holds it; the options added later appear only when set, so an
         existing set's config.json (and manifest) stays byte-identical."""
         d = asdict(self)
-        for key, default in (("kinds", ()), ("variants", 0), ("prompt", ""), ("cells", ())):
+        for key, default in (("kinds", ()), ("variants", 0), ("prompt", ""), ("cells", ()), ("orders", "swaps"),
+                             ("reorders", 3)):
             if d[key] == default:
                 del d[key]
         for key in ("kinds", "cells"):
@@ -167,7 +178,8 @@ def make_shard(out: str | Path, plan: SetPlan, i: int) -> dict[str, Any]:
     for s in plan.scene_range(i):
         rows, stats = scene_samples(plan.seed, s, cache, quota=plan.quota(s), intermediate=plan.intermediate,
                                     kinds=plan.kinds, variants=plan.variants, prompt=plan.prompt,
-                                    cells=plan.cells)
+                                    cells=plan.cells, orders=plan.orders,
+                                    reorders=plan.reorders)
         for r in rows:
             if r["id"] in seen:
                 continue

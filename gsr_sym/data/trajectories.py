@@ -132,12 +132,47 @@ def _blocks(commands: tuple[str, ...]) -> list[tuple[str, ...]]:
     return out
 
 
+def _shuffled_runs(blocks: list[tuple[str, ...]], rng: random.Random) -> list[tuple[str, ...]]:
+    """``blocks`` with each maximal run of pick/place pairs in a random order (single actions,
+    such as opening a box, stay where they are)."""
+    out = list(blocks)
+    i = 0
+    while i < len(out):
+        if len(out[i]) != 2:
+            i += 1
+            continue
+        j = i
+        while j < len(out) and len(out[j]) == 2:
+            j += 1
+        run = out[i:j]
+        rng.shuffle(run)
+        out[i:j] = run
+        i = j
+    return out
+
+
+#: how :func:`reorderings` finds other orders of a plan
+ORDERS = ("swaps", "shuffled")
+
+
 def reorderings(verifier: Verifier, plan: tuple[str, ...], rng: random.Random, *, limit: int,
-                tries: int = 24) -> list[tuple[str, ...]]:
+                tries: int = 24, orders: str = "swaps") -> list[tuple[str, ...]]:
     """Up to ``limit`` other orders of the plan's pick/place pairs (and single actions) that the
-    verifier accepts: swaps of two blocks of an accepted order."""
+    verifier accepts: swaps of two blocks of an accepted order.  With ``orders="shuffled"``, first
+    the plan's runs of pairs each in a random order, so that which object comes next is not the
+    planner's habit (the lowest number first, one swap away in every reordering), which a model
+    learns instead of reading the scene."""
     found = [plan]
     seen = {plan}
+    blocks = _blocks(plan)
+    for _ in range(tries // 2 if orders == "shuffled" else 0):
+        if len(found) > limit or sum(len(b) == 2 for b in blocks) < 2:
+            break
+        cand = tuple(c for b in _shuffled_runs(blocks, rng) for c in b)
+        if cand not in seen:
+            seen.add(cand)
+            if accepted(verifier, cand):
+                found.append(cand)
     for _ in range(tries):
         if len(found) > limit:
             break
@@ -172,7 +207,7 @@ def valid_actions(verifier: Verifier, state: frozenset, space: list[str]) -> lis
 
 
 def build_trajectories(task: Task, cache: PlanCache, rng: random.Random, *, reorders: int = 3,
-                       intermediate: bool = True) -> tuple[Problem, list[Trajectory]]:
+                       intermediate: bool = True, orders: str = "swaps") -> tuple[Problem, list[Trajectory]]:
     """The scene's problem (over its stripped graph) and its verified trajectories (possibly none)."""
     graph = strip(task.graph)
     problem = compile_graph(graph, goal=task.goal, instruction=task.instruction, name=task.id)
@@ -181,7 +216,7 @@ def build_trajectories(task: Task, cache: PlanCache, rng: random.Random, *, reor
     out: list[Trajectory] = []
     if plan is not None and accepted(verifier, plan):
         out.append(Trajectory(plan, "plan"))
-        out += [Trajectory(p, "reorder") for p in reorderings(verifier, plan, rng, limit=reorders)]
+        out += [Trajectory(p, "reorder") for p in reorderings(verifier, plan, rng, limit=reorders, orders=orders)]
     if intermediate:
         space = command_space(graph, problem)
         state = problem.init
