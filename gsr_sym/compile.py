@@ -29,6 +29,7 @@ mapping is reversible.  Ids that differ only in case are refused.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
@@ -310,6 +311,15 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]) -> dic
     return ids
 
 
+#: the predicates _compile puts in its `static` set, and those of its `fluent` set other than the
+#: fixed state words (full, empty, folded, unfolded)
+_STATIC_ADDS = frozenset({"zero", "succ", "positive", "within", "inner-within", "support", "container", "openable",
+                          "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
+                          "fits", "bears", "anchored", "beneath"})
+_FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
+                          "clear", "opened", "closed", "turned-on", "turned-off"})
+
+
 def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal: str | SExpr | None = None,
                   instruction: str | None = None, name: str = "task") -> Problem:
     """Compile a scene graph (and optionally a goal) into a :class:`Problem`.
@@ -365,8 +375,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     if top:
         objects.update({c: "count" for c in COUNTS[:top + 1]})
 
-    static: set[Atom] = set()
-    fluent: set[Atom] = set()
+    # lists, made sets once at the end (every atom hashed once, not into a set per kind and again
+    # into their union)
+    static: list[Atom] = []
+    fluent: list[Atom] = []
     contained: dict[str, str] = {}
     on_top: set[str] = set()
     for e in graph.edges:
@@ -380,7 +392,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             contained[s] = t
         else:
             on_top.add(t)
-        fluent.add((e.relation, s, t))
+        fluent.append((e.relation, s, t))
     # a domain whose place-on needs (uncontained s) keeps stacks out of containers (gsr; household uses bears)
     stacks_inside = "place-on" in domain.schemas and not any(a[0] == "uncontained"
                                                              for a in domain.schemas["place-on"].pre)
@@ -389,10 +401,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
                                f"the {domain.name} domain does not stack things inside containers", where=f"edge '{e}'")
     if top:
-        static.add(("zero", COUNTS[0]))
+        static.append(("zero", COUNTS[0]))
         for k in range(1, top + 1):
-            static.add(("succ", COUNTS[k - 1], COUNTS[k]))
-            static.add(("positive", COUNTS[k]))
+            static.append(("succ", COUNTS[k - 1], COUNTS[k]))
+            static.append(("positive", COUNTS[k]))
     # counted room: how many things stand on each counted support and are inside each counted container
     rooms = ((counted, [ids[e.target] for e in graph.edges if e.relation == "ontop"], "level", "within",
               "stand on"),
@@ -409,16 +421,16 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             if k > cap:
                 raise CompileError(f"{k} things {verb} {names[x]}; a {cats[names[x]].name} holds {cap}",
                                    where=f"node '{names[x]}'")
-            fluent.add((level, x, COUNTS[k]))
-            static.update((within, x, COUNTS[m]) for m in range(1, cap + 1))
+            fluent.append((level, x, COUNTS[k]))
+            static.extend((within, x, COUNTS[m]) for m in range(1, cap + 1))
     held = ids[graph.holding] if graph.holding else None
     if held is not None:
         if not cats[graph.holding].movable:  # type: ignore[index]
             raise CompileError(f"the robot holds {graph.holding}, a {cats[graph.holding].name} that cannot be "  # type: ignore[index]
                                "moved", where="robot")
-        fluent.add(("holding", held))
+        fluent.append(("holding", held))
     else:
-        fluent.add(("handempty",))
+        fluent.append(("handempty",))
     guard: dict[str, str] = {}  # openable -> the drawer above it, or itself (the guard atoms)
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
@@ -426,25 +438,28 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     packable = "packable" in domain.predicates
     uncounted, apart = "uncounted" in domain.predicates, "apart" in domain.predicates
     inner = "inner-uncounted" in domain.predicates
+    fixed_states: set[Atom] = set()  # full/empty/folded/unfolded: fluent words no action changes
+    static_add, fluent_add = static.append, fluent.append
     for n in graph.nodes:
-        x, cat = ids[n.id], cats[n.id]
+        nid = n.id
+        x, cat = ids[nid], cats[nid]
         flags = statics_of.get(cat.name)
         if flags is None:
             flags = statics_of[cat.name] = tuple(
                 [f for f in flag_preds if getattr(cat, f)]
                 + (["packable"] if packable and cat.packable and cat.movable else []))
         for flag in flags:
-            static.add((flag, x))
+            static_add((flag, x))
         if uncounted and x not in counted:
-            static.add(("uncounted", x))
+            static_add(("uncounted", x))
         if inner and cat.container and x not in capped:
-            static.add(("inner-uncounted", x))
+            static_add(("inner-uncounted", x))
         if apart:
-            fluent.add(("apart", x))
+            fluent_add(("apart", x))
         if x not in contained:
-            fluent.add(("uncontained", x))
+            fluent_add(("uncontained", x))
         if x != held and (x not in on_top or cat.kind == "furniture"):
-            fluent.add(("clear", x))
+            fluent_add(("clear", x))
         states = n.states
         if states:
             where = f"node '{n.id}'"
@@ -457,29 +472,30 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                     raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
             for word in ("full", "empty", "folded", "unfolded"):
                 if word in states:
-                    fluent.add((STATE_PREDICATES[word], x))
+                    fluent.append((STATE_PREDICATES[word], x))
+                    fixed_states.add((STATE_PREDICATES[word], x))
         if cat.openable:
-            fluent.add(("opened", x) if "open" in states else ("closed", x))
+            fluent.append(("opened", x) if "open" in states else ("closed", x))
         elif cat.lidless:
-            fluent.add(("opened", x))
+            fluent.append(("opened", x))
         if cat.switchable:
-            fluent.add(("turned-on", x) if "on" in states else ("turned-off", x))
-        color = node_color.get(n.id)
+            fluent.append(("turned-on", x) if "on" in states else ("turned-off", x))
+        color = node_color.get(nid)
         if color:
-            static.add(("has-color", x, color))
+            static_add(("has-color", x, color))
         if n.parts:
             drawers = []
             for p in n.parts:
                 pc = cats[p]
                 if domain.is_subtype(pc.type, "part"):
-                    static.add(("part-of", ids[p], x))
+                    static.append(("part-of", ids[p], x))
                 if pc.openable and pc.kind == "drawer":
                     drawers.append(ids[p])
             for upper, lower in zip(drawers, drawers[1:]):
-                static.add(("guard", upper, lower))
+                static.append(("guard", upper, lower))
                 guard[lower] = upper
             if drawers:
-                static.add(("guard", drawers[0], drawers[0]))
+                static.append(("guard", drawers[0], drawers[0]))
                 guard.setdefault(drawers[0], drawers[0])
     if "fits" in domain.predicates:  # what goes into what (household): by the categories' sizes
         movables = [n for n in graph.nodes if cats[n.id].movable]
@@ -489,7 +505,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 continue
             for o in movables:
                 if o.id != c.id and cats[o.id].fits_inside(cc):
-                    static.add(("fits", ids[o.id], ids[c.id]))
+                    static.append(("fits", ids[o.id], ids[c.id]))
     if "bears" in domain.predicates:  # what a one-thing support takes on top (household): by size
         movables = [n for n in graph.nodes if cats[n.id].movable]
         for sup in graph.nodes:
@@ -498,7 +514,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 continue
             for o in movables:
                 if o.id != sup.id and cs.bears(cats[o.id]):
-                    static.add(("bears", ids[sup.id], ids[o.id]))
+                    static.append(("bears", ids[sup.id], ids[o.id]))
     if "anchored" in domain.predicates:  # regions named after an object (household)
         for n in graph.nodes:
             anchor, side = n.attributes.get("anchor"), n.attributes.get("side")
@@ -509,11 +525,11 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             if side not in REGION_SIDES:
                 raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "
                                    f"{', '.join(REGION_SIDES)}", where=f"node '{n.id}'")
-            static.add(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
+            static.append(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
     for n in graph.nodes:
         x = ids[n.id]
         if cats[n.id].openable and x not in guard:
-            static.add(("guard", x, x))
+            static.append(("guard", x, x))
             guard[x] = x
     try:
         pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()
@@ -521,12 +537,28 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         pddl_name = "task"
     home = {ids[e.source]: (e.relation, ids[e.source], ids[e.target]) for e in graph.edges
             if e.relation in SG_RELATIONS}
-    init = frozenset(static | fluent)
+    init = frozenset(itertools.chain(fluent, static))
     # what no action changes is static, also full/empty/folded/unfolded (states no meta-skill touches)
-    static_facts = frozenset(a for a in init if a[0] in domain.static_predicates)
-    indexed = Indexed(init, static_facts, held, home, guard if "guard" in domain.static_predicates else {})
+    sp = domain.static_predicates
+    # the predicates `static` can hold here: those added when declared, and those added anyway
+    possible = {p for p in _STATIC_ADDS if p in domain.predicates} | {"has-color", "part-of", "guard"}
+    if top:
+        possible |= {"zero", "succ", "positive"}
+    if counted:
+        possible.add("within")
+    if capped:
+        possible.add("inner-within")
+    if "anchored" in domain.predicates:
+        possible |= {"anchored", "beneath"}
+    if possible <= sp and not (_FLUENT_ADDS & sp):
+        # the usual domain: every atom put in `static` is of a static predicate, and of those put
+        # in `fluent` only the fixed state words can be (no pass over every atom of a large scene)
+        static_facts = frozenset(itertools.chain(static, (a for a in fixed_states if a[0] in sp)))
+    else:
+        static_facts = frozenset(a for a in init if a[0] in sp)
+    indexed = Indexed(init, static_facts, held, home, guard if "guard" in sp else {})
     problem = Problem(pddl_name, bundle, graph, objects, init, static_facts, names, ids,
-                      instruction=instruction, _home={x: home.get(x) for x in objects}, _indexed=indexed)
+                      instruction=instruction, _home=home, _indexed=indexed)
     return problem.with_goal(goal, instruction) if goal is not None else problem
 
 

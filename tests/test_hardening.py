@@ -760,3 +760,22 @@ def test_plans_on_a_layered_where_index_give_the_same_reports(monkeypatch):
         got = [Verifier(problem).verify(p) for p in plans]
         for a, b in zip(want, got):
             assert a.steps == b.steps and a.final_state == b.final_state
+
+
+def test_static_facts_without_a_pass_over_every_atom_are_the_scans(monkeypatch):
+    """On random scenes (fixed states such as full or folded among them), the static facts taken
+    from what compile put among them equal a scan of every atom; a domain where that shortcut
+    would not hold (a fluent predicate made static) gets the scan."""
+    import gsr_sym.compile as compile_mod
+    from gsr_sym.random_scenes import random_scene
+
+    for t in range(10):
+        p = compile_graph(random_scene(900 + t, 20 + 5 * t))
+        assert p.static == frozenset(a for a in p.init if a[0] in p.domain.static_predicates)
+    graph = from_dict({"nodes": [{"id": "table", "category": "table"}, {"id": "cup_1", "category": "mug",
+                                                                          "states": ["full"]}],
+                       "edges": [["cup_1", "ontop", "table"]]})
+    p = compile_graph(graph)
+    assert ("full", "cup_1") in p.static and ("ontop", "cup_1", "table") not in p.static
+    monkeypatch.setattr(compile_mod, "_FLUENT_ADDS", frozenset({"ontop"}) | p.domain.static_predicates)
+    assert compile_graph(graph).static == p.static  # through the scan, the same facts

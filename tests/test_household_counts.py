@@ -452,3 +452,25 @@ def test_household_steps_agree_with_unified_planning(seed):
         assert state == _up_atoms(ups_state), (text, sorted(state ^ _up_atoms(ups_state)))
         assert Verifier(p).problem.to_graph(state) is not None   # a consistent scene graph after every step
     assert valid >= 15
+
+
+def _scan_static(p):
+    return frozenset(a for a in p.init if a[0] in p.domain.static_predicates)
+
+
+def test_the_static_facts_are_those_of_the_static_predicates():
+    """compile takes the static facts from what it put among them, without a pass over every
+    atom; on household scenes (counted supports and containers, regions, fixed states) they must
+    be the initial atoms of the domain's static predicates."""
+    from gsr_sym.bddl.importer import import_task
+    from gsr_sym.bddl.reader import read_bddl
+    from gsr_sym.resources import home
+
+    problems = [compile_graph(g, "household") for g in (_trays(), _kitchen(), _bowls(inside=(1, 2)))]
+    for path in sorted((home() / "problems" / "bddl").glob("*.bddl")):
+        imp = import_task(read_bddl(path))
+        problems.append(compile_graph(scene_graph.from_dict(imp.scene), "household", goal=imp.goal))
+    for p in problems:
+        assert p.static == _scan_static(p)
+    assert any(a[0] == "within" for p in problems for a in p.static)
+    assert any(a[0] == "anchored" for p in problems for a in p.static)
