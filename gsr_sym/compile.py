@@ -60,7 +60,8 @@ COUNTS = tuple(f"count{k}" for k in range(10))
 class Indexed:
     """What the compiler knows of its initial state that a verifier would otherwise find by a scan
     of every atom (a 100k-node scene has 600k): the held object, each object's ontop/inside atom,
-    and each openable's guard (the drawer above it, or itself).  Valid for ``init`` and ``static``
+    and each drawer's guard, the drawer above it (every other openable guards itself, so a guard
+    is ``guard.get(x, x)``).  Valid for ``init`` and ``static``
     only: a problem whose sets were replaced (``dataclasses.replace``) is scanned instead."""
 
     init: frozenset[Atom]
@@ -381,33 +382,40 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     fluent: list[Atom] = []
     contained: dict[str, str] = {}
     on_top: set[str] = set()
+    home: dict[str, Atom] = {}  # object -> its ontop/inside atom
+    ontops: list[tuple[str, Edge]] = []  # (target, edge) of the ontop edges
     for e in graph.edges:
-        if e.relation not in SG_RELATIONS:
+        rel = e.relation
+        if rel not in SG_RELATIONS:
             continue
         s, t = ids[e.source], ids[e.target]
-        if e.relation == "inside":
+        if rel == "inside":
             if not cats[e.target].container:
                 raise CompileError(f"'{e.source} inside {e.target}': {e.target} is a {cats[e.target].name},"
                                    " which cannot hold things inside", where=f"edge '{e}'")
             contained[s] = t
         else:
             on_top.add(t)
-        fluent.append((e.relation, s, t))
+            ontops.append((t, e))
+        atom = (rel, s, t)
+        fluent.append(atom)
+        home[s] = atom
     # a domain whose place-on needs (uncontained s) keeps stacks out of containers (gsr; household uses bears)
     stacks_inside = "place-on" in domain.schemas and not any(a[0] == "uncontained"
                                                              for a in domain.schemas["place-on"].pre)
-    for e in graph.edges:
-        if e.relation == "ontop" and ids[e.target] in contained and not stacks_inside:
-            raise CompileError(f"'{e}': {e.target} is inside {names[contained[ids[e.target]]]}; "
-                               f"the {domain.name} domain does not stack things inside containers", where=f"edge '{e}'")
+    if contained and not stacks_inside:
+        for t, e in ontops:
+            if t in contained:
+                raise CompileError(f"'{e}': {e.target} is inside {names[contained[t]]}; "
+                                   f"the {domain.name} domain does not stack things inside containers",
+                                   where=f"edge '{e}'")
     if top:
         static.append(("zero", COUNTS[0]))
         for k in range(1, top + 1):
             static.append(("succ", COUNTS[k - 1], COUNTS[k]))
             static.append(("positive", COUNTS[k]))
     # counted room: how many things stand on each counted support and are inside each counted container
-    rooms = ((counted, [ids[e.target] for e in graph.edges if e.relation == "ontop"], "level", "within",
-              "stand on"),
+    rooms = ((counted, [t for t, _ in ontops] if counted else [], "level", "within", "stand on"),
              (capped, list(contained.values()), "inner-level", "inner-within", "are inside"))
     for caps, holders, level, within, verb in rooms:
         if not caps:
@@ -431,7 +439,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         fluent.append(("holding", held))
     else:
         fluent.append(("handempty",))
-    guard: dict[str, str] = {}  # openable -> the drawer above it, or itself (the guard atoms)
+    guard: dict[str, str] = {}  # a drawer -> the drawer above it (every other openable guards itself)
+    openables: list[str] = []
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
     flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
@@ -475,7 +484,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                     fluent.append((STATE_PREDICATES[word], x))
                     fixed_states.add((STATE_PREDICATES[word], x))
         if cat.openable:
-            fluent.append(("opened", x) if "open" in states else ("closed", x))
+            openables.append(x)
+            fluent_add(("opened", x) if "open" in states else ("closed", x))
         elif cat.lidless:
             fluent.append(("opened", x))
         if cat.switchable:
@@ -493,10 +503,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                     drawers.append(ids[p])
             for upper, lower in zip(drawers, drawers[1:]):
                 static.append(("guard", upper, lower))
-                guard[lower] = upper
-            if drawers:
-                static.append(("guard", drawers[0], drawers[0]))
-                guard.setdefault(drawers[0], drawers[0])
+                guard[lower] = upper  # the top drawer guards itself, as every other openable (below)
     if "fits" in domain.predicates:  # what goes into what (household): by the categories' sizes
         movables = [n for n in graph.nodes if cats[n.id].movable]
         for c in graph.nodes:
@@ -526,17 +533,13 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "
                                    f"{', '.join(REGION_SIDES)}", where=f"node '{n.id}'")
             static.append(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
-    for n in graph.nodes:
-        x = ids[n.id]
-        if cats[n.id].openable and x not in guard:
-            static.append(("guard", x, x))
-            guard[x] = x
+    for x in openables:
+        if x not in guard:
+            static_add(("guard", x, x))
     try:
         pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()
     except IndexError:
         pddl_name = "task"
-    home = {ids[e.source]: (e.relation, ids[e.source], ids[e.target]) for e in graph.edges
-            if e.relation in SG_RELATIONS}
     init = frozenset(itertools.chain(fluent, static))
     # what no action changes is static, also full/empty/folded/unfolded (states no meta-skill touches)
     sp = domain.static_predicates

@@ -381,11 +381,14 @@ class Verifier:
         self._types = problem.objects
         indexed = problem._indexed if problem._indexed is not None and problem._indexed.fits(problem) else None
         self._indexed = indexed
-        self._guard: dict[str, str] = dict(indexed.guard) if indexed is not None else {}
+        #: an openable's guard (open X grounds to (open x guard)): the drawer above it, else itself
+        self._guard: Mapping[str, str] = indexed.guard if indexed is not None else {}
         if indexed is None:
+            scanned: dict[str, str] = {}
             for a in problem.static:
-                if a[0] == "guard" and (a[2] not in self._guard or a[1] != a[2]):
-                    self._guard[a[2]] = a[1]
+                if a[0] == "guard" and (a[2] not in scanned or a[1] != a[2]):
+                    scanned[a[2]] = a[1]
+            self._guard = scanned
         self._grounded_cache: dict[tuple[str, tuple[str, ...]], Grounded] = {}
         self._grounders: dict[str, Any] = {}
         self._parsed: dict[str, Parsed] = {}

@@ -691,7 +691,9 @@ def test_the_compilers_index_is_what_a_scan_of_the_state_finds():
         for a in problem.static:
             if a[0] == "guard" and (a[2] not in guards or a[1] != a[2]):
                 guards[a[2]] = a[1]
-        assert dict(ix.guard) == guards and Verifier(problem)._guard == guards
+        openables = {a[2] for a in problem.static if a[0] == "guard"}
+        for v_guard in (ix.guard, Verifier(problem)._guard):
+            assert {x: v_guard.get(x, x) for x in openables} == guards
         v = Verifier(problem)
         state = v.initial
         for cmd in random_plan(problem, t, 12, p_valid=0.9):
