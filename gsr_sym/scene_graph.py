@@ -212,7 +212,8 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
         if n.id in index:
             problems.append(f"node '{shown(n.id)}': id used twice")
         index[n.id] = n
-    seen: dict[Edge, None] = {}
+    # keyed by (source, relation, target): a tuple hashes in C, an Edge through its __hash__
+    seen: dict[tuple[str, str, str], Edge] = {}
     for e in edges:
         if e.relation not in RELATIONS:
             problems.append(f"edge '{_e(e)}': unknown relation '{shown(e.relation)}'"
@@ -225,11 +226,13 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
             problems.append(f"edge '{_e(e)}': relates a node to itself")
         rel = e.relation
         # an edge already in its canonical direction is kept, not rebuilt
-        seen.setdefault(e if rel == "ontop" or rel == "inside" else canonical_edge(e.source, rel, e.target), None)
-    problems += consistency_problems(index, tuple(seen), holding)
+        c = e if rel == "ontop" or rel == "inside" else canonical_edge(e.source, rel, e.target)
+        seen.setdefault((c.source, c.relation, c.target), c)
+    canonical = tuple(seen.values())
+    problems += consistency_problems(index, canonical, holding)
     if problems:
         raise SceneGraphError(_listing(problems))
-    return SceneGraph(nodes, tuple(seen), holding, MappingProxyType(dict(meta or {})))
+    return SceneGraph(nodes, canonical, holding, MappingProxyType(dict(meta or {})))
 
 
 _LISTED = 20
@@ -255,29 +258,32 @@ def _listing(problems: list[str], limit: int = _LISTED) -> str:
 def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], holding: str | None) -> list[str]:
     """Physical-consistency problems of canonical ``edges`` (empty when consistent)."""
     problems: list[str] = []
+    owners: dict[str, list[str]] = {}
     for n in index.values():
-        for s in sorted(n.states):
-            if s not in STATES:
-                problems.append(f"node '{shown(n.id)}': unknown state '{shown(s)}'{_hint(problems, s, STATES)}")
-            elif _OPPOSITE[s] in n.states and s < _OPPOSITE[s]:
-                problems.append(f"node '{shown(n.id)}': states '{s}' and '{_OPPOSITE[s]}' contradict each other")
+        if n.states:
+            for s in sorted(n.states):
+                if s not in STATES:
+                    problems.append(f"node '{shown(n.id)}': unknown state '{shown(s)}'{_hint(problems, s, STATES)}")
+                elif _OPPOSITE[s] in n.states and s < _OPPOSITE[s]:
+                    problems.append(f"node '{shown(n.id)}': states '{s}' and '{_OPPOSITE[s]}' contradict each other")
         for p in n.parts:
             if p not in index:
                 problems.append(f"node '{shown(n.id)}': part '{shown(p)}' is not a node{_hint(problems, p, index)}")
             elif p == n.id:
                 problems.append(f"node '{shown(n.id)}': is a part of itself")
-    owners: dict[str, list[str]] = {}
-    for n in index.values():
-        for p in n.parts:
             owners.setdefault(p, []).append(n.id)
     for p, own in owners.items():
         if len(own) > 1:
             problems.append(f"node '{shown(p)}': is a part of {len(own)} objects ({shown(', '.join(own))})")
-    located: dict[str, list[Edge]] = {}
+    located: dict[str, Edge] = {}  # each object's first ontop/inside edge
+    more: dict[str, list[Edge]] = {}  # all of them, for the objects with more than one
     for e in edges:
-        if e.relation in ("ontop", "inside"):
-            located.setdefault(e.source, []).append(e)
-    for obj, es in located.items():
+        rel = e.relation
+        if rel == "ontop" or rel == "inside":
+            first = located.setdefault(e.source, e)
+            if first is not e:
+                more.setdefault(e.source, [first]).append(e)
+    for obj, es in more.items():
         inside = [e.target for e in es if e.relation == "inside"]
         ontop = [e.target for e in es if e.relation == "ontop"]
         if len(inside) > 1:
@@ -290,10 +296,10 @@ def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], hol
         if holding not in index:
             problems.append(f"robot: holds '{shown(holding)}', which is not a node{_hint(problems, holding, index)}")
         elif holding in located:
-            problems.append(f"robot: holds '{shown(holding)}', which is also {located[holding][0].relation} "
-                            f"{shown(located[holding][0].target)}")
+            problems.append(f"robot: holds '{shown(holding)}', which is also {located[holding].relation} "
+                            f"{shown(located[holding].target)}")
     # cycles: each object has one support (and each part one owner), so one walk per chain finds them all
-    for cycle in _cycles({obj: es[0].target for obj, es in located.items()}):
+    for cycle in _cycles({obj: e.target for obj, e in located.items()}):
         problems.append("ontop/inside cycle: " + _chain(cycle))
     owner = {p: own[0] for p, own in owners.items() if p in index}
     for cycle in _cycles(owner):
@@ -312,21 +318,19 @@ def _chain(cycle: list[str]) -> str:
 
 def _cycles(parent: Mapping[str, str]) -> list[list[str]]:
     """The cycles of a functional graph (every node has at most one parent), in linear time."""
-    done: set[str] = set()
+    walk_of: dict[str, int] = {}  # node -> the walk that reached it first
     out: list[list[str]] = []
-    for start in parent:
-        if start in done:
+    for walk, start in enumerate(parent):
+        if start in walk_of:
             continue
-        pos: dict[str, int] = {}
         path: list[str] = []
         cur = start
-        while cur in parent and cur not in done and cur not in pos:
-            pos[cur] = len(path)
+        while cur in parent and cur not in walk_of:
+            walk_of[cur] = walk
             path.append(cur)
             cur = parent[cur]
-        if cur in pos:
-            out.append(path[pos[cur]:])
-        done.update(path)
+        if walk_of.get(cur, -1) == walk and cur in parent:  # this walk came back to itself: a cycle
+            out.append(path[path.index(cur):])
     return out
 
 

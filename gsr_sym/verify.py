@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import enum
 import itertools
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -109,14 +109,23 @@ class StepReport(NamedTuple):
 
 @dataclass(frozen=True, eq=False)
 class PlanReport:
-    """The verdict on a whole plan."""
+    """The verdict on a whole plan.  ``final_state`` is the state after the last step (on a large
+    scene, made from the start state and the atoms the plan changed when first read)."""
 
     problem: Problem
     steps: tuple[StepReport, ...]
-    final_state: State
+    _final: "State | _LayeredState"
     mode: str
     initial_progress: float
     ended: bool
+
+    @property
+    def final_state(self) -> State:
+        f = self._final
+        if type(f) is not frozenset:
+            f = f.frozen() if type(f) is _LayeredState else frozenset(f)
+            object.__setattr__(self, "_final", f)
+        return f
 
     @property
     def valid(self) -> bool:
@@ -126,7 +135,7 @@ class PlanReport:
     @property
     def goal_satisfied(self) -> bool | None:
         g = self.problem.goal
-        return None if g is None else holds(g, self.final_state)
+        return None if g is None else holds(g, self._final)  # membership only: nothing is copied
 
     @property
     def progress(self) -> float:
@@ -279,6 +288,66 @@ class _Layered:
     def copy(self) -> "_Layered":
         return _Layered(self.base, dict(self.top))
 
+
+class _LayeredState:
+    """The state of a plan on a large scene: the start state (shared, never written) and the atoms
+    the plan toggled, those added that were not in it and those deleted that were, so a plan does
+    not copy 600k atoms to change a dozen.  The set operations the plan loop uses; the final state
+    is ``start ^ toggled`` (:meth:`frozen`), made only when a caller reads it."""
+
+    __slots__ = ("start", "toggled")
+
+    def __init__(self, start: frozenset[Atom]) -> None:
+        self.start = start
+        self.toggled: set[Atom] = set()
+
+    def __contains__(self, atom: object) -> bool:
+        return (atom in self.toggled) is not (atom in self.start)
+
+    def __ge__(self, other: Iterable[Atom]) -> bool:  # other <= self
+        return all(a in self for a in other)
+
+    def __rsub__(self, other: Iterable[Atom]) -> frozenset[Atom]:  # other - self
+        return frozenset(a for a in other if a not in self)
+
+    def __rand__(self, other: Iterable[Atom]) -> frozenset[Atom]:  # other & self
+        return frozenset(a for a in other if a in self)
+
+    def isdisjoint(self, other: Iterable[Atom]) -> bool:
+        return not any(a in self for a in other)
+
+    def _toggle(self, atom: Atom) -> None:
+        t = self.toggled
+        if atom in t:
+            t.remove(atom)
+        else:
+            t.add(atom)
+
+    def difference_update(self, atoms: Iterable[Atom]) -> None:
+        for a in atoms:
+            if a in self:
+                self._toggle(a)
+
+    def update(self, atoms: Iterable[Atom]) -> None:
+        for a in atoms:
+            if a not in self:
+                self._toggle(a)
+
+    def frozen(self) -> frozenset[Atom]:
+        s = set(self.start)  # (start ^ toggled would walk all of start into a copy of toggled)
+        s ^= self.toggled
+        return frozenset(s)
+
+    def __iter__(self) -> Iterator[Atom]:
+        return iter(self.frozen())
+
+    def __len__(self) -> int:
+        return len(self.start) + sum(-1 if a in self.start else 1 for a in self.toggled)
+
+
+#: a plan from a state of more atoms than this works on a :class:`_LayeredState` over it instead
+#: of a copy (about 8k nodes; below, a set copy costs less than the layer's Python-level checks)
+LAYER_ATOMS = 50_000
 
 #: a plan on a where-index of more objects than this layers its changes over it (:class:`_Layered`)
 #: instead of copying it: a dict copy of 100k entries costs more than the plan's steps
@@ -880,7 +949,8 @@ class Verifier:
         else:
             w0 = _Where.of(state)
         start = self.initial if state is None else frozenset(state)
-        state = set(start)  # updated in place step by step
+        # updated in place step by step
+        state: set[Atom] | _LayeredState = set(start) if len(start) <= LAYER_ATOMS else _LayeredState(start)
         init_prog = self.score(state)[0]
         seen = _Seen(start)
         seen_new = seen.new
@@ -919,7 +989,7 @@ class Verifier:
                         rec = f.by.get((at, held))
                         if rec is None:
                             rec = self._record(f, at, held)
-                        if rec.ok and rec.pre <= state and rec.fresh.isdisjoint(state) and rec.delete <= state:
+                        if rec.ok and rec.pre <= state and state.isdisjoint(rec.fresh) and rec.delete <= state:
                             state.difference_update(rec.delete)
                             state.update(rec.add)
                             seen_new.update(rec.add)
@@ -952,7 +1022,8 @@ class Verifier:
                 halted = ErrorKind.AFTER_END
             elif not res.report.valid and mode == "stop":
                 halted = ErrorKind.NOT_CHECKED
-        return PlanReport(self.problem, tuple(steps), frozenset(state), mode, init_prog, ended)
+        final = state if type(state) is _LayeredState else frozenset(state)
+        return PlanReport(self.problem, tuple(steps), final, mode, init_prog, ended)
 
 
 def _with(args: tuple[str | None, ...], free: list[int], combo: tuple[str, ...]) -> tuple[str, ...]:

@@ -781,3 +781,51 @@ def test_static_facts_without_a_pass_over_every_atom_are_the_scans(monkeypatch):
     assert ("full", "cup_1") in p.static and ("ontop", "cup_1", "table") not in p.static
     monkeypatch.setattr(compile_mod, "_FLUENT_ADDS", frozenset({"ontop"}) | p.domain.static_predicates)
     assert compile_graph(graph).static == p.static  # through the scan, the same facts
+
+
+def test_plans_on_a_layered_state_give_the_same_reports(monkeypatch):
+    """A plan on a large state works on the start state and the atoms it toggled; forced on small
+    scenes (every kind of step: valid, unmet preconditions, hallucinated, END), every report and
+    the final state must be the ones a copied state gives."""
+    import gsr_sym.verify as verify_mod
+    from gsr_sym.random_scenes import random_goal, random_plan, random_scene
+
+    checked = 0
+    for t in range(12):
+        graph = random_scene(950 + t, 12 + 3 * t)
+        problem = compile_graph(graph, goal=random_goal(graph, t))
+        plans = [random_plan(problem, 23 * t + j, 30, p_valid=0.8) for j in range(3)]
+        for mode in ("continue", "stop"):
+            monkeypatch.setattr(verify_mod, "LAYER_ATOMS", 10**9)
+            want = [Verifier(problem).verify(p, mode=mode) for p in plans]
+            monkeypatch.setattr(verify_mod, "LAYER_ATOMS", 0)
+            got = [Verifier(problem).verify(p, mode=mode) for p in plans]
+            for a, b in zip(want, got):
+                assert a.steps == b.steps and a.final_state == b.final_state
+                assert type(b.final_state) is frozenset
+                checked += len(a.steps)
+    assert checked > 1000
+
+
+def test_a_layered_state_is_a_set_for_the_plan_loop():
+    import random
+
+    from gsr_sym.verify import _LayeredState
+
+    rng = random.Random(1)
+    for _ in range(200):
+        start = frozenset(("p", str(i)) for i in range(rng.randrange(10)))
+        real, lay = set(start), _LayeredState(start)
+        for _ in range(20):
+            atoms = {("p", str(rng.randrange(12))) for _ in range(rng.randrange(4))}
+            if rng.random() < 0.5:
+                real.difference_update(atoms)
+                lay.difference_update(atoms)
+            else:
+                real.update(atoms)
+                lay.update(atoms)
+            probe = frozenset(("p", str(rng.randrange(12))) for _ in range(3))
+            assert (probe <= real) == (probe <= lay) and real.isdisjoint(probe) == lay.isdisjoint(probe)
+            assert probe - real == probe - lay and probe & real == probe & lay
+            assert len(real) == len(lay) and set(lay) == real == lay.frozen()
+        assert lay.start == start

@@ -230,3 +230,53 @@ def test_compact_template_renders_the_observed_graph_as_the_data_engine_does(tmp
     row = next(r for r in rows if json.loads(r["params"])["shuffle"] == 0)
     msgs = t.messages(scene=compact_scene(json.loads(row["scene"])), instruction=row["instruction"])
     assert msgs == row["messages"][:2]
+
+
+def test_grounded_template_replies_with_the_objects_line_then_the_action(tmp_path):
+    """The grounded template's reply quotes the compact line of the object the action names, then
+    'Action: <command>'; the data engine's planning rows are written that way, the verifier reads
+    the command after 'Action:', and rank decoding scores each executable action in that form."""
+    from gsr_sym.data import SetPlan, run
+    from gsr_sym.policy.prompt import compact_lines, compact_scene
+
+    t = load_template("grounded")
+    assert t.scene == "compact" and t.answer != "{action}"
+    env = bench.make("sod-easy-00")
+    obs, info = env.reset(seed=0)
+    lines = {k: v for k, v in compact_lines(info["graph"]) if k is not None}
+    reply = t.answer_text("pick blue_cube_1", lines)
+    assert reply == "on table: blue_cube_1\nAction: pick blue_cube_1"
+    assert t.answer_text("END", lines) == "Action: END"
+    assert t.answer_text("place inside blue_box", lines).startswith("open, on table: blue_box\n")
+    p = parse_reply(reply, set(lines))
+    assert p.status is ParseStatus.OK and p.command.args == ("blue_cube_1",)
+    run(tmp_path / "d", SetPlan(samples=80, seed=0, per_scene=80, kinds=("planning",), variants=2, prompt="grounded",
+                                cells=("sod-easy",)), workers=1, progress=False)
+    rows = [json.loads(x) for x in (tmp_path / "d" / "shards" / "part-00000.jsonl").read_text().splitlines()]
+    assert rows and all(r["messages"][2]["content"].split("\nAction: ")[-1] in (r["actions"] or ["END"])[:1]
+                        or r["messages"][2]["content"] == "Action: END" for r in rows)
+    row = next(r for r in rows if json.loads(r["params"])["shuffle"] == 0 and r["actions"])
+    scene = json.loads(row["scene"])
+    got = t.answer_text(row["actions"][0], {k: v for k, v in compact_lines(scene) if k is not None})
+    assert got == row["messages"][2]["content"]
+    assert t.messages(scene=compact_scene(scene), instruction=row["instruction"]) == row["messages"][:2]
+
+
+def test_rank_decoding_scores_the_templates_reply_form(tiny, monkeypatch):
+    pol = make_lm_policy(f"hf:{tiny}?mode=rank")
+    pol_t = load_template("grounded")
+    pol.template = pol_t
+    env = bench.make("sod-easy-00")
+    obs, info = env.reset(seed=0)
+    pol.reset(env.task, obs, info)
+    seen = []
+    original = pol.model.score
+
+    def spy(messages, conts, **kw):
+        seen.extend(conts)
+        return original(messages, conts, **kw)
+
+    pol.model.score = spy
+    reply = pol.act(obs, info)
+    assert seen and all("\nAction: " in c for c in seen) and "on table: blue_cube_1\nAction: pick blue_cube_1" in seen
+    assert not reply.startswith("on table")  # the command is sent, not the quote

@@ -166,8 +166,11 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
         answer = actions[0] if actions else "END"
         if "prompt" in params:
             t = prompt_template(str(params["prompt"]))
-            text = compact_scene(g.to_dict(), seed=seed if params.get("shuffle") else None)
-            return t.messages(scene=text, instruction=instruction or "")[1]["content"], answer
+            lines = compact_lines(g.to_dict(), seed=seed if params.get("shuffle") else None)
+            text = "\n".join(line for _, line in lines)
+            # the reply in the template's form ("on table: red_cube_2\nAction: pick red_cube_2")
+            return t.messages(scene=text, instruction=instruction or "")[1]["content"], \
+                t.answer_text(answer, {k: v for k, v in lines if k is not None})
         return f"{sg}{_task(instruction)}Next action?", answer
     if kind == "goal":
         state = _run(c, actions)
@@ -203,10 +206,10 @@ def prompt_template(name: str):
     return t
 
 
-def compact_scene(graph: dict, *, seed: int | None = None) -> str:
-    from gsr_sym.policy.prompt import compact_scene as cs
+def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | None, str]]:
+    from gsr_sym.policy.prompt import compact_lines as cl
 
-    return cs(graph, seed=seed)
+    return cl(graph, seed=seed)
 
 
 def make_row(kind: str, scene: str, goal: str | None, instruction: str | None, actions: Sequence[str],

@@ -7,7 +7,8 @@ free       generate a reply; the environment's verifier reads the action from it
 grammar    generate under the action grammar over the scene's ids (xgrammar), so the reply
            is always one well-formed command or END
 rank       score every action the verifier can execute from the observed scene, and END,
-           by the model's log-likelihood (after SayCan); take the best
+           by the model's log-likelihood (after SayCan), each in the template's reply form
+           (``answer``: for ``grounded``, the object's scene line, then the action); take the best
 feedback   generate; if the verifier rejects the action, put its explanation into the prompt
            and generate again, up to ``k`` retries; the last reply is sent
 =========  ================================================================================
@@ -105,7 +106,8 @@ class LMPolicy:
             space = action_space(self._task, info, self._goal)
             cands = space.executable()
             self.calls += 1
-            scores = self.model.score(self.messages(observation, info=info), cands, mean=self.decoding.score == "mean")
+            scores = self.model.score(self.messages(observation, info=info), self._answers(cands, info),
+                                      mean=self.decoding.score == "mean")
             reply = cands[max(range(len(cands)), key=lambda i: (scores[i], -i))]
         elif mode == "grammar":
             reply = self._generate(self.messages(observation, info=info), constrained=grammar(observation["objects"]))
@@ -124,6 +126,17 @@ class LMPolicy:
         self._step += 1
         self._history.append(extract(reply) or reply)
         return reply
+
+    def _answers(self, commands: list[str], info: dict[str, Any]) -> list[str]:
+        """Each command as the template's model would reply it (the bare command, or the named
+        object's scene line and then ``Action: <command>``)."""
+        t = self.template
+        if t.answer == "{action}":
+            return commands
+        from gsr_sym.policy.prompt import compact_lines
+
+        lines = {k: v for k, v in compact_lines(info["graph"]) if k is not None}
+        return [t.answer_text(c, lines) for c in commands]
 
     def settings(self) -> dict[str, Any]:
         from dataclasses import asdict

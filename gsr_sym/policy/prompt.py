@@ -10,6 +10,13 @@ three lines, gsr_sym/render.py) or ``compact`` (one short line per object with i
 colour, states and relations, then the robot line: :func:`compact_scene`, rendered from the
 observed scene-graph dict).
 
+An optional ``answer`` key is the form of the model's reply (the default is the bare command):
+``{action}`` is the command and ``{line}`` the compact scene line of the object it names (the
+picked object, the place's destination, what is opened), so a reply first says where that object
+is, "on table: red_cube_2", then "Action: pick red_cube_2".  END has no line: its reply is
+``answer_end`` (default ``Action: END``).  The verifier reads the command after the last
+``Action:``.
+
 Built in: ``gsr`` (the paper's prompt, for zero-shot models), ``engine`` (the data engine's
 planning prompt, for models trained on its samples) and ``compact`` (the compact planning prompt
 of the CPU recipe).  A path to a ``.toml`` file works too.
@@ -27,12 +34,13 @@ from gsr_sym._suggest import did_you_mean
 from gsr_sym.policy.errors import LMError
 
 TEMPLATES = Path(__file__).parent / "templates"
-_KEYS = ("system", "user", "feedback", "history_empty", "scene")
+_KEYS = ("system", "user", "feedback", "history_empty", "scene", "answer", "answer_end")
 SCENE_FORMATS = ("text", "compact")
 #: relation words of the compact form (the rest appear as they are)
 _REL = {"ontop": "on", "inside": "in"}
 _FIELDS = {"user": {"scene", "instruction", "history", "objects"}, "feedback": {"action", "message"},
-           "system": set(), "history_empty": set(), "scene": set()}
+           "system": set(), "history_empty": set(), "scene": set(), "answer": {"action", "line"},
+           "answer_end": set()}
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,6 +52,19 @@ class Template:
     history_empty: str = "none"
     #: the scene's text form: "text" (the observation's) or "compact" (:func:`compact_scene`)
     scene: str = "text"
+    #: the reply's form ("{action}": the bare command; "{line}": the named object's compact line)
+    answer: str = "{action}"
+    answer_end: str = "Action: END"
+
+    def answer_text(self, action: str, lines: dict[str, str]) -> str:
+        """The reply this template's model gives for ``action`` (a command), with ``lines`` the
+        compact line of each object by id (``dict(compact_lines(graph))``)."""
+        if self.answer == "{action}":
+            return action
+        obj = command_object(action)
+        if obj is None:
+            return self.answer_end if action.strip().upper() == "END" else self.answer.format(action=action, line="")
+        return self.answer.format(action=action, line=lines.get(obj, obj))
 
     def scene_text(self, observation: dict, info: dict | None = None) -> str:
         """The scene as this template shows it: the observation's text, or the compact form of
@@ -99,13 +120,35 @@ def load_template(name_or_path: str) -> Template:
     scene = data.get("scene", "text")
     if scene not in SCENE_FORMATS:
         raise LMError(f"'scene' must be one of {', '.join(SCENE_FORMATS)}, got {scene!r}", where=str(path))
+    for key in ("answer", "answer_end"):
+        if key in data and not isinstance(data[key], str):
+            raise LMError(f"'{key}' must be a string", where=str(path))
+    answer = data.get("answer", "{action}")
+    if answer != "{action}" and scene != "compact":
+        raise LMError("an 'answer' with {line} needs the compact scene form (scene = \"compact\")", where=str(path))
     return Template(path.stem, data["system"], data["user"], data["feedback"], data.get("history_empty", "none"),
-                    scene)
+                    scene, answer, data.get("answer_end", "Action: END"))
+
+
+def command_object(action: str) -> str | None:
+    """The object a command names (``pick X``, ``place inside X``, ``open X`` … -> X); None for
+    END or a reply that is no command."""
+    from gsr_sym.actions import Command, parse_command
+
+    p = parse_command(action)
+    cmd = p.command
+    return cmd.args[0] if isinstance(cmd, Command) and cmd.args else None
 
 
 def compact_scene(graph: dict, *, seed: int | None = None) -> str:
+    """:func:`compact_lines` joined: the scene's text in the compact form."""
+    return "\n".join(line for _, line in compact_lines(graph, seed=seed))
+
+
+def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | None, str]]:
     """A scene-graph dict (``SceneGraph.to_dict()``, or an observation's ``info["graph"]``) as one
-    line per object, what is known about it first and its id last, then the robot::
+    line per object, what is known about it first and its id last, then the robot, each with
+    its node id (None for the robot's)::
 
         brown: table
         open, on table: blue_box
@@ -133,7 +176,7 @@ def compact_scene(graph: dict, *, seed: int | None = None) -> str:
         rel.setdefault(e.get("source"), []).append(f"{_REL.get(e.get('relation'), e.get('relation'))} {e.get('target')}")
     parent = {p: n.get("id") for n in nodes for p in n.get("parts") or ()}
     holding = (graph.get("robot") or {}).get("holding")
-    lines = []
+    lines: list[tuple[str | None, str]] = []
     for n in nodes:
         nid = str(n.get("id"))
         words = set(nid.split("_"))
@@ -153,6 +196,6 @@ def compact_scene(graph: dict, *, seed: int | None = None) -> str:
         desc = " ".join(bits)
         if extra:
             desc = f"{desc}, {', '.join(extra)}" if desc else ", ".join(extra)
-        lines.append(f"{desc}: {nid}" if desc else nid)
-    lines.append(f"robot: holding {holding}" if holding else "robot: empty")
-    return "\n".join(lines)
+        lines.append((nid, f"{desc}: {nid}" if desc else nid))
+    lines.append((None, f"robot: holding {holding}" if holding else "robot: empty"))
+    return lines
