@@ -174,3 +174,38 @@ def test_a_set_of_some_cells_has_their_scenes_only_in_turn():
     assert plan.cells == cells and plan.to_dict()["cells"] == list(cells)
     with pytest.raises(Exception, match="unknown cell"):
         SetPlan(samples=10, cells=("sod-eazy",))
+
+
+def test_shuffled_orders_are_accepted_deterministic_and_leave_the_planners_habit():
+    """orders="shuffled" puts each run of a plan's pick/place pairs in random orders: every order
+    is accepted by the verifier, the same seed gives the same orders, and the first object picked
+    is not always the plan's (the lowest number first, which a model learns instead of the scene)."""
+    import random
+
+    from gsr_sym.data.trajectories import PlanCache, _blocks, accepted, reorderings
+    from gsr_sym.verify import Verifier
+
+    firsts_plan, firsts_shuffled = set(), set()
+    for index in range(6):
+        task = scene_task(0, index, ("sod-easy",))
+        problem = compile_graph(strip(task.graph), goal=task.goal, name=task.id)
+        v = Verifier(problem)
+        plan = PlanCache().plan(problem)
+        assert plan is not None
+        a = reorderings(v, plan, random.Random(index), limit=8, orders="shuffled")
+        b = reorderings(v, plan, random.Random(index), limit=8, orders="shuffled")
+        assert a == b and all(accepted(v, o) for o in a) and plan not in a
+        assert all(sorted(_blocks(o)) == sorted(_blocks(plan)) for o in a)
+        firsts_plan.add(plan[0].split("_")[-1])
+        firsts_shuffled |= {o[0].split("_")[-1] for o in a}
+    assert len(firsts_shuffled) > len(firsts_plan)
+
+
+def test_bad_orders_and_reorders_are_refused_by_name():
+    from gsr_sym.data.shards import DataError
+
+    with pytest.raises(DataError, match="orders"):
+        SetPlan(samples=10, orders="sorted")
+    with pytest.raises(DataError, match="reorders"):  # noqa: PT012
+        SetPlan(samples=10, reorders=1000)
+    assert "orders" not in SetPlan(samples=10).to_dict() and SetPlan(samples=10, orders="shuffled").to_dict()["orders"] == "shuffled"

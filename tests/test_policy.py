@@ -250,6 +250,9 @@ def test_grounded_template_replies_with_the_objects_line_then_the_action(tmp_pat
     assert t.answer_text("place inside blue_box", lines).startswith("open, on table: blue_box\n")
     p = parse_reply(reply, set(lines))
     assert p.status is ParseStatus.OK and p.command.args == ("blue_cube_1",)
+    from gsr_sym.train.data import answer_word
+
+    assert answer_word({"messages": [{"content": reply}]}) == "pick"  # SFT's action weights read the action
     run(tmp_path / "d", SetPlan(samples=80, seed=0, per_scene=80, kinds=("planning",), variants=2, prompt="grounded",
                                 cells=("sod-easy",)), workers=1, progress=False)
     rows = [json.loads(x) for x in (tmp_path / "d" / "shards" / "part-00000.jsonl").read_text().splitlines()]

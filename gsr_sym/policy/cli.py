@@ -16,10 +16,12 @@ from gsr_sym.errors import GsrError
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gsr-sym prompt", description="print the policy prompt of a GSR-Bench task")
     p.add_argument("task", help="a frozen task id, e.g. sod-easy-00")
-    p.add_argument("--template", default="gsr", help="gsr (the paper's prompt), engine (the data engine's), compact (the CPU recipe's) or a .toml")
+    p.add_argument("--template", default="gsr", help="gsr (the paper's prompt), engine (the data engine's), compact, grounded (the CPU recipe's) "
+                   "or a .toml")
     p.add_argument("--history", action="append", default=[], metavar="ACTION",
                    help="execute ACTION first and show it in the history (repeatable)")
-    p.add_argument("--candidates", action="store_true", help="also list the actions rank decoding scores")
+    p.add_argument("--candidates", action="store_true",
+                   help="also list the actions rank decoding scores (in the template's reply form, one line each)")
     p.add_argument("--json", action="store_true", help="print the chat messages as JSON")
     return p
 
@@ -52,7 +54,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             for m in messages:
                 print(f"[{m['role']}]\n{m['content']}\n")
         if args.candidates:
-            print("[candidates]\n" + "\n".join(action_space(env.task, info, goal).executable()))
+            cands = action_space(env.task, info, goal).executable()
+            if template.answer != "{action}":  # each in the reply form rank decoding scores
+                from gsr_sym.policy.prompt import compact_lines
+
+                lines = {k: v for k, v in compact_lines(info["graph"]) if k is not None}
+                cands = [template.answer_text(c, lines).replace("\n", " | ") for c in cands]
+            print("[candidates]\n" + "\n".join(cands))
     except GsrError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code

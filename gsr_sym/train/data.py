@@ -52,8 +52,12 @@ def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...
 
 
 def answer_word(row: dict[str, Any]) -> str:
-    """The first word of a row's answer (the assistant turn): ``pick``, ``place``, ``END`` …"""
-    words = row["messages"][-1]["content"].split()
+    """The first word of a row's action (the assistant turn, after its last ``Action:`` when it
+    has one, as a grounded reply does): ``pick``, ``place``, ``END`` …"""
+    text = row["messages"][-1]["content"]
+    if "Action:" in text:
+        text = text.rsplit("Action:", 1)[1]
+    words = text.split()
     return words[0] if words else ""
 
 

@@ -4,8 +4,9 @@ Stages (each skipped when its output exists, each resumable inside):
 
 1. ``data``: the data engine's planning samples of 1,000 training scenes of all nine cells (seed 0)
    and of 400 more of the bar's two cells, sod-easy and sas-simple (seed 1): every decision point of
-   every trajectory, one augmented copy each, in the compact prompt (:func:`data_plan`,
-   :func:`focus_plan`; folders ``data`` and ``data-focus``);
+   every trajectory (the plan's pick/place pairs in shuffled orders among them), one augmented copy
+   each, in the grounded template (:func:`data_plan`, :func:`focus_plan`; folders ``data`` and
+   ``data-focus``);
 2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples, weighted by
    cell and answer);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
@@ -64,9 +65,9 @@ def runs(out: Path) -> list[Run]:
         Run("smollm2-free", "smollm2?mode=free&max_new_tokens=20", "zero-shot", ZERO_SHOT_STEPS),
         Run("smollm2-rank", "smollm2?mode=rank&score=mean", "zero-shot", RANK_STEPS),
         Run("smollm2-feedback", "smollm2?mode=feedback&k=1&max_new_tokens=16", "zero-shot", FEEDBACK_STEPS),
-        Run("sft-free", f"hf:{sft}?mode=free&max_new_tokens=12", "half", workers=2),
+        Run("sft-free", f"hf:{sft}?mode=free&max_new_tokens=40", "half", workers=2),
         Run("sft-rank", f"hf:{sft}?mode=rank", "half", workers=2),
-        Run("grpo-free", f"hf:{grpo}?mode=free&max_new_tokens=12", "half", workers=2),
+        Run("grpo-free", f"hf:{grpo}?mode=free&max_new_tokens=40", "half", workers=2),
         Run("grpo-rank", f"hf:{grpo}?mode=rank", "all", workers=2),
     ]
 
@@ -85,11 +86,14 @@ def _log(msg: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
 
 
-#: the training set: planning samples only, every decision point of every trajectory (plan,
-#: reorderings, a plan from an intermediate state) of DATA_SCENES training scenes, one augmented copy
-#: each, in the compact template's form
+#: the training set: planning samples only, every decision point of every trajectory (plan, up to
+#: REORDERS orders of its pick/place pairs, each run of pairs shuffled, and a plan from an
+#: intermediate state) of DATA_SCENES training scenes, one augmented copy each, in the grounded
+#: template's form (the reply quotes the named object's scene line, then the action)
 DATA_SCENES = 1000
 DATA_PER_SCENE = 80
+REORDERS = 8
+TEMPLATE = "grounded"
 
 
 #: a second set of FOCUS_SCENES scenes of the bar's two cells only (dataset seed 1, so none is a scene
@@ -102,14 +106,14 @@ def data_plan() -> "Any":
     from gsr_sym.data import SetPlan
 
     return SetPlan(samples=DATA_SCENES * DATA_PER_SCENE, seed=0, per_scene=DATA_PER_SCENE, kinds=("planning",),
-                   variants=1, prompt="compact")
+                   variants=1, prompt=TEMPLATE, orders="shuffled", reorders=REORDERS)
 
 
 def focus_plan() -> "Any":
     from gsr_sym.data import SetPlan
 
     return SetPlan(samples=FOCUS_SCENES * DATA_PER_SCENE, seed=1, per_scene=DATA_PER_SCENE, kinds=("planning",),
-                   variants=1, prompt="compact", cells=FOCUS_CELLS)
+                   variants=1, prompt=TEMPLATE, cells=FOCUS_CELLS, orders="shuffled", reorders=REORDERS)
 
 
 #: the data folders of a run, by plan

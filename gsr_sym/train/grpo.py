@@ -101,7 +101,7 @@ def run_grpo(cfg: GRPOConfig, *, max_steps: int | None = None, evaluate: bool = 
     if eval_path.is_file():
         evals = json.loads(eval_path.read_text(encoding="utf-8"))
     if evaluate and "before" not in evals:
-        evals["before"] = mean_total_reward(init, held, seed=t.seed)
+        evals["before"] = mean_total_reward(init, held, seed=t.seed, max_new_tokens=t.max_completion_length)
         write_atomic(eval_path, json.dumps(evals, indent=1) + "\n")
     peft_config = None
     if cfg.lora is not None:
@@ -137,7 +137,7 @@ def run_grpo(cfg: GRPOConfig, *, max_steps: int | None = None, evaluate: bool = 
     write_policy_file(final, template=init.template or "engine", stage="grpo", params=n_params(model),
                       base=cfg.init)
     if evaluate:
-        evals["after"] = mean_total_reward(load(final), held, seed=t.seed)
+        evals["after"] = mean_total_reward(load(final), held, seed=t.seed, max_new_tokens=t.max_completion_length)
         write_atomic(eval_path, json.dumps(evals, indent=1) + "\n")
     summary = {"train_seconds": round(time.perf_counter() - t0, 1), "resumed_from": resume, "prompts": len(train),
                "global_step": result.global_step, "train_loss": result.training_loss}
