@@ -291,25 +291,32 @@ def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None
     return _rename(parsed[0], ids, domain)
 
 
-def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]) -> dict[str, str]:
+def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
+                ) -> tuple[dict[str, str], dict[str, str], list[str]]:
+    """(id -> PDDL name, PDDL name -> id, the PDDL names in node order)."""
     reserved = set(domain.types) | set(domain.predicates) | set(domain.schemas) | set(domain.constants)
     reserved |= _KEYWORDS | set(colors)
     if "level" in domain.predicates:  # the count objects of counted room (household)
         reserved |= set(COUNTS)
-    ids: dict[str, str] = {}
-    taken: dict[str, str] = {}
+    name_list: list[str] = []
     for n in graph.nodes:
-        name = n.id.lower()
+        nid = n.id
+        name = nid if nid.islower() else nid.lower()  # the id itself when already lower case
         if name in reserved:
             name += "_obj"
-        if name in taken:
-            why = "PDDL ignores case" if taken[name].lower() == n.id.lower() else \
-                "a name that clashes with the domain gets the suffix _obj"
-            raise CompileError(f"ids '{taken[name]}' and '{n.id}' are the same PDDL name '{name}' "
-                               f"({why}); rename one", where=f"node '{n.id}'")
-        taken[name] = n.id
-        ids[n.id] = name
-    return ids
+        name_list.append(name)
+    ids = dict(zip([n.id for n in graph.nodes], name_list))
+    names = dict(zip(name_list, ids))
+    if len(names) < len(ids):  # two ids, one name: find the first pair, in node order
+        taken: dict[str, str] = {}
+        for nid, name in zip(ids, name_list):
+            if name in taken:
+                why = "PDDL ignores case" if taken[name].lower() == nid.lower() else \
+                    "a name that clashes with the domain gets the suffix _obj"
+                raise CompileError(f"ids '{taken[name]}' and '{nid}' are the same PDDL name '{name}' "
+                                   f"({why}); rename one", where=f"node '{nid}'")
+            taken[name] = nid
+    return ids, names, name_list
 
 
 #: the predicates _compile puts in its `static` set, and those of its `fluent` set other than the
@@ -342,26 +349,32 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
 def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, instruction: str | None,
              name: str) -> Problem:
     domain, tax = bundle.domain, bundle.taxonomy
-    cats: dict[str, Category] = {}
-    node_color: dict[str, str] = {}  # node id -> its colour, lower-cased (the has-color atom's)
+    # per node, in the graph's order: lists read side by side below (a dict lookup by id per
+    # node and per pass costs cache misses on a 100k-node scene)
+    nodes = graph.nodes
+    known = tax.categories
+    cat_list: list[Category] = []
+    for n in nodes:
+        cat = known.get(n.category)
+        cat_list.append(cat if cat is not None else tax.get(n.category, where=f"node '{n.id}'"))
+    cats: dict[str, Category] = dict(zip([n.id for n in nodes], cat_list))
+    color_list: list[str | None] = []  # each node's colour, lower-cased (the has-color atom's)
     valid_colors: set[str] = set()
-    for n in graph.nodes:
-        cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
-    for n in graph.nodes:
+    for n in nodes:
         c = n.attributes.get("color") if n.attributes else None
         if not isinstance(c, str):
+            color_list.append(None)
             continue
         if c not in valid_colors:
             if not c or not c.replace("_", "").replace("-", "").isalnum() or not c[0].isalpha() or not c.isascii():
                 raise CompileError(f"colour '{shown(c)}' is not a valid name (letters, digits, '_' or '-')",
                                    where=f"node '{shown(n.id)}': attributes.color")
             valid_colors.add(c)
-        node_color[n.id] = c.lower()
+        color_list.append(c.lower())
     # every palette colour is an object, so a goal may name a colour no node has
-    colors = sorted(set(node_color.values()) | {c.lower() for c in tax.colors})
-    ids = _pddl_names(graph, domain, colors)
-    names = {v: k for k, v in ids.items()}
-    objects = {ids[n.id]: cats[n.id].type for n in graph.nodes}
+    colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
+    ids, names, name_list = _pddl_names(graph, domain, colors)
+    objects = dict(zip(name_list, [c.type for c in cat_list]))
     objects.update({c: "color" for c in colors})
     # supports with counted room (household: an item support of capacity N > 1, furniture with a
     # capacity): count objects count0 … countN
@@ -449,9 +462,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     inner = "inner-uncounted" in domain.predicates
     fixed_states: set[Atom] = set()  # full/empty/folded/unfolded: fluent words no action changes
     static_add, fluent_add = static.append, fluent.append
-    for n in graph.nodes:
-        nid = n.id
-        x, cat = ids[nid], cats[nid]
+    for n, x, cat, color in zip(nodes, name_list, cat_list, color_list):
         flags = statics_of.get(cat.name)
         if flags is None:
             flags = statics_of[cat.name] = tuple(
@@ -490,7 +501,6 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             fluent.append(("opened", x))
         if cat.switchable:
             fluent.append(("turned-on", x) if "on" in states else ("turned-off", x))
-        color = node_color.get(nid)
         if color:
             static_add(("has-color", x, color))
         if n.parts:

@@ -382,6 +382,8 @@ def _check_depth(value: Any, where: str, limit: int = MAX_VALUE_DEPTH) -> None:
 
 _SIMPLE_KEYS = frozenset({"id", "category", "attributes", "states", "parts"})
 _EMPTY_MAP: Mapping[str, Any] = MappingProxyType({})
+#: one empty state set for every node without states (each frozenset() is a new 200-byte object)
+_NO_STATES: frozenset[str] = frozenset()
 
 
 def _simple_node(d: Any) -> Node | None:
@@ -401,7 +403,8 @@ def _simple_node(d: Any) -> Node | None:
     if type(states) not in (list, tuple) or type(parts) not in (list, tuple) \
             or not all(type(x) is str for x in states) or not all(type(x) is str for x in parts):
         return None
-    return Node(nid, cat, MappingProxyType(dict(attrs)) if attrs else _EMPTY_MAP, frozenset(states), tuple(parts),
+    return Node(nid, cat, MappingProxyType(dict(attrs)) if attrs else _EMPTY_MAP,
+                frozenset(states) if states else _NO_STATES, tuple(parts),
                 None, None, _EMPTY_MAP)
 
 
