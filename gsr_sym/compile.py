@@ -550,7 +550,6 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()
     except IndexError:
         pddl_name = "task"
-    init = frozenset(itertools.chain(fluent, static))
     # what no action changes is static, also full/empty/folded/unfolded (states no meta-skill touches)
     sp = domain.static_predicates
     # the predicates `static` can hold here: those added when declared, and those added anyway
@@ -565,9 +564,12 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         possible |= {"anchored", "beneath"}
     if possible <= sp and not (_FLUENT_ADDS & sp):
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
-        # in `fluent` only the fixed state words can be (no pass over every atom of a large scene)
+        # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);
+        # each atom is hashed once, and the union reuses the sets' stored hashes
         static_facts = frozenset(itertools.chain(static, (a for a in fixed_states if a[0] in sp)))
+        init = static_facts.union(fluent)
     else:
+        init = frozenset(itertools.chain(fluent, static))
         static_facts = frozenset(a for a in init if a[0] in sp)
     indexed = Indexed(init, static_facts, held, home, guard if "guard" in sp else {})
     problem = Problem(pddl_name, bundle, graph, objects, init, static_facts, names, ids,
