@@ -12,6 +12,10 @@ For each shape the script prints the time at each size and the ratio of successi
 (×10 in size); the bar is a ratio of at most ~12, and a 100k-node scene verifying within 5 s.
 Prints PASS/FAIL per bar; exit 1 when one fails.
 
+Times are the process's CPU time (``time.process_time``), the best of ``--repeat`` runs and of at
+least five for inputs that take under 0.2 s: the work is single-threaded, and on a shared 2-core
+machine the wall clock of one run also holds whatever else ran.  The 5 s bar is on the wall clock.
+
     python benchmarks/bench_growth.py [--repeat 3] [--max-nodes 100000]
 """
 
@@ -64,12 +68,18 @@ def misspelt(n: int) -> dict:
     return d
 
 
-def best(f: Callable[[], object], repeat: int) -> float:
-    t = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+def best(f: Callable[[], object], repeat: int, *, wall: list[float] | None = None) -> float:
+    """The least CPU time of ``repeat`` runs (at least 5 when a run takes under 0.2 s); the least
+    wall-clock time is appended to ``wall``."""
+    t = w = float("inf")
+    runs = 0
+    while runs < repeat or (runs < 5 and t < 0.2):
+        w0, t0 = time.perf_counter(), time.process_time()
         f()
-        t = min(t, time.perf_counter() - t0)
+        t, w = min(t, time.process_time() - t0), min(w, time.perf_counter() - w0)
+        runs += 1
+    if wall is not None:
+        wall.append(w)
     return t
 
 
@@ -111,12 +121,14 @@ def main() -> int:
     print(f"\n{'scene':<12} " + " ".join(f"{s // 1000:>7}k" for s in sizes) + "   ratios")
     big = 0.0
     for kind in ("stack", "open_boxes", "misspelt"):
-        times = [best(scene_work(kind, n), args.repeat) for n in sizes]
+        walls: list[float] = []
+        times = [best(scene_work(kind, n), args.repeat, wall=walls) for n in sizes]
         ratios = [b / a for a, b in zip(times, times[1:])]
-        print(f"{kind:<12} " + " ".join(f"{t:7.3f}s" for t in times) + "   " + " ".join(f"{r:5.1f}" for r in ratios))
+        print(f"{kind:<12} " + " ".join(f"{t:7.3f}s" for t in times) + "   " + " ".join(f"{r:5.1f}" for r in ratios)
+              + f"   (wall {walls[-1]:.3f} s)")
         ok &= _bar(f"scene '{kind}' grows at most ~x12 per x10", max(ratios, default=0) <= 12)
         if kind != "misspelt" and sizes[-1] == 100_000:
-            big = max(big, times[-1])
+            big = max(big, walls[-1])
     if sizes and sizes[-1] == 100_000:
         ok &= _bar(f"a 100k-node scene reads, compiles and verifies within 5 s (slowest {big:.2f} s)", big <= 5)
     return 0 if ok else 1

@@ -275,14 +275,21 @@ def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], hol
     for p, own in owners.items():
         if len(own) > 1:
             problems.append(f"node '{shown(p)}': is a part of {len(own)} objects ({shown(', '.join(own))})")
-    located: dict[str, Edge] = {}  # each object's first ontop/inside edge
-    more: dict[str, list[Edge]] = {}  # all of them, for the objects with more than one
+    support: dict[str, str] = {}  # each object -> the target of its first ontop/inside edge
+    multi: set[str] = set()  # the objects with more than one
     for e in edges:
         rel = e.relation
         if rel == "ontop" or rel == "inside":
-            first = located.setdefault(e.source, e)
-            if first is not e:
-                more.setdefault(e.source, [first]).append(e)
+            src = e.source
+            if src in support:
+                multi.add(src)
+            else:
+                support[src] = e.target
+    more: dict[str, list[Edge]] = {}  # all their ontop/inside edges (a second pass, only if any)
+    if multi:
+        for e in edges:
+            if e.source in multi and e.relation in ("ontop", "inside"):
+                more.setdefault(e.source, []).append(e)
     for obj, es in more.items():
         inside = [e.target for e in es if e.relation == "inside"]
         ontop = [e.target for e in es if e.relation == "ontop"]
@@ -295,17 +302,22 @@ def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], hol
     if holding is not None:
         if holding not in index:
             problems.append(f"robot: holds '{shown(holding)}', which is not a node{_hint(problems, holding, index)}")
-        elif holding in located:
-            problems.append(f"robot: holds '{shown(holding)}', which is also {located[holding].relation} "
-                            f"{shown(located[holding].target)}")
+        elif holding in support:
+            e = _first_location(edges, holding)
+            problems.append(f"robot: holds '{shown(holding)}', which is also {e.relation} {shown(e.target)}")
     # cycles: each object has one support (and each part one owner), so one walk per chain finds them all
-    for cycle in _cycles({obj: e.target for obj, e in located.items()}):
+    for cycle in _cycles(support):
         problems.append("ontop/inside cycle: " + _chain(cycle))
     owner = {p: own[0] for p, own in owners.items() if p in index}
     for cycle in _cycles(owner):
         if len(cycle) > 1:  # a node that is its own part is reported above
             problems.append("parts cycle: " + _chain(cycle[::-1]) + " (each has the next as a part)")
     return problems
+
+
+def _first_location(edges: tuple[Edge, ...], obj: str) -> Edge:
+    """``obj``'s first ontop/inside edge (for a message: a scan, on the error path only)."""
+    return next(e for e in edges if e.source == obj and e.relation in ("ontop", "inside"))
 
 
 def _chain(cycle: list[str]) -> str:
@@ -505,7 +517,9 @@ def _from_dict(data: dict, source: str) -> SceneGraph:
     edges: list[Edge] = []
     holding: list[str] = []
     for i, e in enumerate(raw_edges):
-        edge = _edge_from_json(e, f"{source}: edges[{i}]")
+        # the usual [source, relation, target] triple read here; anything else, with the place named
+        edge = Edge(e[0], e[1], e[2]) if type(e) is list and len(e) == 3 and type(e[0]) is str \
+            and type(e[1]) is str and type(e[2]) is str else _edge_from_json(e, f"{source}: edges[{i}]")
         if edge.source == ROBOT and edge.relation == "holding":
             holding.append(edge.target)
         else:

@@ -829,3 +829,17 @@ def test_a_layered_state_is_a_set_for_the_plan_loop():
             assert probe - real == probe - lay and probe & real == probe & lay
             assert len(real) == len(lay) and set(lay) == real == lay.frozen()
         assert lay.start == start
+
+
+def test_a_held_object_that_also_stands_somewhere_is_named_with_its_place():
+    with pytest.raises(SceneGraphError, match="holds 'cube_1', which is also ontop table"):
+        from_dict({"nodes": [{"id": "table", "category": "table"}, {"id": "cube_1", "category": "cube"}],
+                   "edges": [["cube_1", "ontop", "table"]], "robot": {"holding": "cube_1"}})
+
+
+def test_many_objects_with_two_places_are_listed_in_linear_time():
+    n = 20_000
+    nodes = [{"id": "table", "category": "table"}] + [{"id": f"cube_{i}", "category": "cube"} for i in range(n)]
+    edges = [[f"cube_{i}", "ontop", "table"] for i in range(n)] + [[f"cube_{i}", "ontop", "cube_0"] for i in range(1, n)]
+    with deadline(20), pytest.raises(SceneGraphError, match="on top of 2 objects"):
+        from_dict({"nodes": nodes, "edges": edges})
