@@ -207,11 +207,13 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
     """
     nodes = tuple(nodes)
     problems: list[str] = []
-    index: dict[str, Node] = {}
-    for n in nodes:
-        if n.id in index:
-            problems.append(f"node '{shown(n.id)}': id used twice")
-        index[n.id] = n
+    index: dict[str, Node] = {n.id: n for n in nodes}  # the last node of an id, as before
+    if len(index) < len(nodes):  # an id used twice: name each repeat, in order
+        once: set[str] = set()
+        for n in nodes:
+            if n.id in once:
+                problems.append(f"node '{shown(n.id)}': id used twice")
+            once.add(n.id)
     # keyed by (source, relation, target): a tuple hashes in C, an Edge through its __hash__
     seen: dict[tuple[str, str, str], Edge] = {}
     for e in edges:
@@ -332,17 +334,24 @@ def _cycles(parent: Mapping[str, str]) -> list[list[str]]:
     """The cycles of a functional graph (every node has at most one parent), in linear time."""
     walk_of: dict[str, int] = {}  # node -> the walk that reached it first
     out: list[list[str]] = []
+    get_walk, get_parent = walk_of.get, parent.get
     for walk, start in enumerate(parent):
         if start in walk_of:
             continue
         path: list[str] = []
-        cur = start
-        while cur in parent and cur not in walk_of:
+        cur: str | None = start
+        while cur is not None:
+            w = get_walk(cur)
+            if w is not None:
+                if w == walk:  # this walk came back to itself: a cycle
+                    out.append(path[path.index(cur):])
+                break
+            nxt = get_parent(cur)
+            if nxt is None:  # a root (nothing under it)
+                break
             walk_of[cur] = walk
             path.append(cur)
-            cur = parent[cur]
-        if walk_of.get(cur, -1) == walk and cur in parent:  # this walk came back to itself: a cycle
-            out.append(path[path.index(cur):])
+            cur = nxt
     return out
 
 
