@@ -328,6 +328,48 @@ def progress_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *
     return out
 
 
+def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
+                 scene: Sequence[Any] | None = None, domain: Sequence[str | None] | None = None,
+                 **kwargs: Any) -> list[float]:
+    r"""A reward the paper lacks, for replies in the grounded template's form (the scene line of the
+    object the action names, then ``Action: <command>``): 1.0 when the quoted line is that
+    object's line in ``scene`` as the compact form writes it, 0.0 otherwise (no quote, a line of
+    another object or one the scene does not have, no command).  ``Action: END`` scores 1.0.
+
+    The paper's R_G checks that the action's object is a node; this checks that what the reply says
+    about it is the scene graph's.  Without it, GRPO on grounded replies collapsed to one fixed,
+    always-valid quote.
+
+    >>> scene = {"nodes": [{"id": "table", "category": "table"}, {"id": "cube_1", "category": "cube"}],
+    ...          "edges": [["cube_1", "ontop", "table"]]}
+    >>> quote_reward(None, ["on table: cube_1\nAction: pick cube_1", "in box: cube_1\nAction: pick cube_1",
+    ...                     "pick cube_1", "Action: END"], scene=[scene] * 4)
+    [1.0, 0.0, 0.0, 1.0]
+    """
+    from gsr_sym.policy.prompt import command_object, compact_lines
+
+    tasks = _tasks(len(completions), scene, None, domain, need_goal=False)
+    lines_of: dict[int, dict[str, str]] = {}
+    out: list[float] = []
+    for t, c in zip(tasks, completions):
+        text = completion_text(c).strip()
+        head, sep, action = text.rpartition("Action:")
+        action, head = action.strip(), head.strip()
+        if not sep:
+            out.append(0.0)
+            continue
+        if action.upper() == "END":
+            out.append(1.0 if not head else 0.0)
+            continue
+        obj = command_object(action)
+        lines = lines_of.get(id(t))
+        if lines is None:
+            graph = t.verifier.problem.graph.to_dict()
+            lines = lines_of[id(t)] = {k: v for k, v in compact_lines(graph) if k is not None}
+        out.append(1.0 if obj is not None and lines.get(obj) == head else 0.0)
+    return out
+
+
 def configure(reward: Callable[..., list], /, *, name: str | None = None, **options: Any) -> Callable[..., list]:
     """``functools.partial(reward, **options)`` with a ``__name__``, so TRL can log it.
 
@@ -351,5 +393,5 @@ def configure(reward: Callable[..., list], /, *, name: str | None = None, **opti
     return out
 
 
-__all__ = ["DEFAULT_DOMAIN", "completion_text", "configure", "grounding_reward", "progress_reward", "step_reward",
-           "termination_reward", "total_reward"]
+__all__ = ["DEFAULT_DOMAIN", "completion_text", "configure", "grounding_reward", "progress_reward", "quote_reward",
+           "step_reward", "termination_reward", "total_reward"]

@@ -398,7 +398,7 @@ def test_reward_functions_return_a_number_for_any_completion():
 
     scene = json.dumps(SCENE)
     funcs = [rewards.step_reward, rewards.grounding_reward, rewards.termination_reward, rewards.total_reward,
-             rewards.progress_reward]
+             rewards.progress_reward, rewards.quote_reward]
     with deadline(60):
         for f in funcs:
             out = f(None, JUNK + [[{"role": "assistant", "content": j} for j in JUNK[:2]], None, 5, {"x": 1}],

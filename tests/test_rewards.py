@@ -278,3 +278,21 @@ def test_a_bad_column_names_the_column_and_row(cols, kind, text):
     with pytest.raises(kind) as info:
         step_reward(None, ["END"] * n, **cols)
     assert str(info.value).startswith(text), str(info.value)
+
+
+def test_quote_reward_checks_the_quoted_line_against_the_scene():
+    """A grounded reply's quote must be the named object's compact line in the scene: another
+    object's line, an invented one, a missing quote or a reply with no command score 0; a bad
+    completion never raises."""
+    from gsr_sym.rewards import quote_reward
+
+    scene = {"nodes": [{"id": "table", "category": "table"}, {"id": "red_box", "category": "box", "states": ["open"]},
+                       {"id": "red_cube_1", "category": "cube"}, {"id": "red_cube_2", "category": "cube"}],
+             "edges": [["red_box", "ontop", "table"], ["red_cube_1", "inside", "red_box"],
+                       ["red_cube_2", "ontop", "table"]]}
+    replies = ["on table: red_cube_2\nAction: pick red_cube_2",   # right
+               "on table: red_cube_1\nAction: pick red_cube_1",   # red_cube_1 is in the box
+               "in red_box: red_cube_1\nAction: pick red_cube_2",  # another object's line
+               "open, on table: red_box\nAction: place inside red_box",
+               "pick red_cube_2", "Action: END", "junk\nAction: END", "", "\x00" * 1000, [{"role": "assistant"}]]
+    assert quote_reward(None, replies, scene=[scene] * len(replies)) == [1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0]
