@@ -11,7 +11,7 @@ Stages (each skipped when its output exists, each resumable inside):
    cell and answer);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
 4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random and the planner on all 180
-   tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 3 tasks of every cell with a short
+   tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 5 tasks of every cell with a short
    budget, the trained model after GRPO rank-decoded on all 180 tasks, and after SFT (free, rank)
    and after GRPO (free) on the first 10 tasks of every cell (the CPU time of the 2-core machine);
 5. ``table``: ``table.md`` and ``results.json``: TP, success and invalid-action rate per cell beside
@@ -40,7 +40,7 @@ PAPER_GSR8B = {"sod-easy": 1.000, "sod-general": 0.980, "sod-complex": 0.969, "s
                "sas-general": 0.980, "sas-complex": 0.940, "gcg-simple": 0.917, "gcg-general": 0.367,
                "gcg-complex": 0.250}
 STAGES = ("data", "sft", "grpo", "eval", "table")
-ZERO_SHOT_TASKS = 3
+ZERO_SHOT_TASKS = 5
 ZERO_SHOT_STEPS = 6
 #: SmolLM2 takes 5-15 s a step here (rank: one prompt pass and the candidates; feedback: up to two
 #: generations), so these rows get shorter budgets to fit the experiment's time
@@ -62,9 +62,9 @@ def runs(out: Path) -> list[Run]:
     return [
         Run("random", "random", "all"),
         Run("planner", "planner:fast-downward", "all", workers=2),
-        Run("smollm2-free", "smollm2?mode=free&max_new_tokens=20", "zero-shot", ZERO_SHOT_STEPS),
-        Run("smollm2-rank", "smollm2?mode=rank&score=mean", "zero-shot", RANK_STEPS),
-        Run("smollm2-feedback", "smollm2?mode=feedback&k=1&max_new_tokens=16", "zero-shot", FEEDBACK_STEPS),
+        Run("smollm2-free", "smollm2?mode=free&max_new_tokens=20", "zero-shot", ZERO_SHOT_STEPS, workers=2),
+        Run("smollm2-rank", "smollm2?mode=rank&score=mean", "zero-shot", RANK_STEPS, workers=2),
+        Run("smollm2-feedback", "smollm2?mode=feedback&k=1&max_new_tokens=16", "zero-shot", FEEDBACK_STEPS, workers=2),
         Run("sft-free", f"hf:{sft}?mode=free&max_new_tokens=40", "half", workers=2),
         Run("sft-rank", f"hf:{sft}?mode=rank", "half", workers=2),
         Run("grpo-free", f"hf:{grpo}?mode=free&max_new_tokens=40", "half", workers=2),
