@@ -16,7 +16,7 @@ Times are the process's CPU time (``time.process_time``), the best of ``--repeat
 least five for inputs that take under 0.2 s: the work is single-threaded, and on a shared 2-core
 machine the wall clock of one run also holds whatever else ran.  The 5 s bar is on the wall clock.
 
-    python benchmarks/bench_growth.py [--repeat 3] [--max-nodes 100000]
+    python benchmarks/bench_growth.py [--repeat 5] [--max-nodes 100000]
 """
 
 from __future__ import annotations
@@ -102,7 +102,7 @@ def scene_work(kind: str, n: int) -> Callable[[], object]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--max-nodes", type=int, default=100_000)
     args = ap.parse_args()
     ok = True
