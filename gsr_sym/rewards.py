@@ -346,7 +346,7 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
     ...                     "pick cube_1", "Action: END"], scene=[scene] * 4)
     [1.0, 0.0, 0.0, 1.0]
     """
-    from gsr_sym.policy.prompt import command_object, compact_lines
+    from gsr_sym.policy.prompt import command_object, compact_lines, object_lines
 
     tasks = _tasks(len(completions), scene, None, domain, need_goal=False)
     lines_of: dict[int, dict[str, str]] = {}
@@ -365,7 +365,7 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
         lines = lines_of.get(id(t))
         if lines is None:
             graph = t.verifier.problem.graph.to_dict()
-            lines = lines_of[id(t)] = {k: v for k, v in compact_lines(graph) if k is not None}
+            lines = lines_of[id(t)] = object_lines(compact_lines(graph))
         out.append(1.0 if obj is not None and lines.get(obj) == head else 0.0)
     return out
 

@@ -165,12 +165,14 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
             raise LabelError("the actions do not reach the goal")
         answer = actions[0] if actions else "END"
         if "prompt" in params:
+            from gsr_sym.policy.prompt import compact_lines, object_lines
+
             t = prompt_template(str(params["prompt"]))
             lines = compact_lines(g.to_dict(), seed=seed if params.get("shuffle") else None)
             text = "\n".join(line for _, line in lines)
             # the reply in the template's form ("on table: red_cube_2\nAction: pick red_cube_2")
             return t.messages(scene=text, instruction=instruction or "")[1]["content"], \
-                t.answer_text(answer, {k: v for k, v in lines if k is not None})
+                t.answer_text(answer, object_lines(lines))
         return f"{sg}{_task(instruction)}Next action?", answer
     if kind == "goal":
         state = _run(c, actions)
@@ -204,12 +206,6 @@ def prompt_template(name: str):
     if t.scene != "compact":
         raise LabelError(f"template '{name}' does not use the compact scene form; the engine writes only those")
     return t
-
-
-def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | None, str]]:
-    from gsr_sym.policy.prompt import compact_lines as cl
-
-    return cl(graph, seed=seed)
 
 
 def make_row(kind: str, scene: str, goal: str | None, instruction: str | None, actions: Sequence[str],

@@ -165,8 +165,9 @@ def reorderings(verifier: Verifier, plan: tuple[str, ...], rng: random.Random, *
     found = [plan]
     seen = {plan}
     blocks = _blocks(plan)
-    for _ in range(tries // 2 if orders == "shuffled" else 0):
-        if len(found) > limit or sum(len(b) == 2 for b in blocks) < 2:
+    pairs = sum(len(b) == 2 for b in blocks)
+    for _ in range(tries // 2 if orders == "shuffled" and pairs >= 2 else 0):
+        if len(found) > limit:
             break
         cand = tuple(c for b in _shuffled_runs(blocks, rng) for c in b)
         if cand not in seen:

@@ -133,9 +133,9 @@ class LMPolicy:
         t = self.template
         if t.answer == "{action}":
             return commands
-        from gsr_sym.policy.prompt import compact_lines
+        from gsr_sym.policy.prompt import compact_lines, object_lines
 
-        lines = {k: v for k, v in compact_lines(info["graph"]) if k is not None}
+        lines = object_lines(compact_lines(info["graph"]))
         return [t.answer_text(c, lines) for c in commands]
 
     def settings(self) -> dict[str, Any]:

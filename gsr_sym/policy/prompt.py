@@ -58,7 +58,7 @@ class Template:
 
     def answer_text(self, action: str, lines: dict[str, str]) -> str:
         """The reply this template's model gives for ``action`` (a command), with ``lines`` the
-        compact line of each object by id (``dict(compact_lines(graph))``)."""
+        compact line of each object by id (:func:`object_lines`)."""
         if self.answer == "{action}":
             return action
         obj = command_object(action)
@@ -143,6 +143,11 @@ def command_object(action: str) -> str | None:
 def compact_scene(graph: dict, *, seed: int | None = None) -> str:
     """:func:`compact_lines` joined: the scene's text in the compact form."""
     return "\n".join(line for _, line in compact_lines(graph, seed=seed))
+
+
+def object_lines(lines: list[tuple[str | None, str]]) -> dict[str, str]:
+    """Each object's line of :func:`compact_lines`, by node id (the robot's line left out)."""
+    return {k: v for k, v in lines if k is not None}
 
 
 def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | None, str]]:
