@@ -14,9 +14,17 @@ Prints PASS/FAIL per bar; exit 1 when one fails.
 
 Times are the process's CPU time (``time.process_time``), the best of ``--repeat`` runs and of at
 least five for inputs that take under 0.2 s: the work is single-threaded, and on a shared 2-core
-machine the wall clock of one run also holds whatever else ran.  The 5 s bar is on the wall clock.
+machine the wall clock of one run also holds whatever else ran.  The scene sizes run in turn, round
+after round (:func:`interleaved`), so a busy spell of the machine weighs on every size alike.  The
+5 s bar is on the wall clock.
 
-    python benchmarks/bench_growth.py [--repeat 5] [--max-nodes 100000]
+With ``--instructions`` (needs ``valgrind`` on PATH) each scene row is also counted in executed
+instructions (cachegrind without its cache model: the same count on every run), which separates
+the work done from the memory hierarchy: a linear-time pipeline runs ×10 the instructions per ×10
+in size, while its time grows faster once a scene's hash tables (a 100k-node scene holds 700k
+atoms) outgrow the processor's caches.
+
+    python benchmarks/bench_growth.py [--repeat 5] [--max-nodes 100000] [--instructions]
 """
 
 from __future__ import annotations
@@ -24,8 +32,12 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import re
+import shutil
 import string
+import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 
@@ -83,6 +95,23 @@ def best(f: Callable[[], object], repeat: int, *, wall: list[float] | None = Non
     return t
 
 
+def interleaved(works: list[Callable[[], object]], repeat: int) -> tuple[list[float], list[float]]:
+    """(least wall, least CPU time) of each work over ``repeat`` rounds that run every work once in
+    turn (at least 5 rounds while the smallest takes under 0.2 s): whatever else the machine runs
+    meanwhile weighs on every size alike, not on the size measured when it ran."""
+    cpu = [float("inf")] * len(works)
+    wall = [float("inf")] * len(works)
+    rounds = 0
+    while rounds < repeat or (rounds < 5 and cpu[0] < 0.2):
+        for i, f in enumerate(works):
+            w0, t0 = time.perf_counter(), time.process_time()
+            f()
+            cpu[i] = min(cpu[i], time.process_time() - t0)
+            wall[i] = min(wall[i], time.perf_counter() - w0)
+        rounds += 1
+    return wall, cpu
+
+
 def scene_work(kind: str, n: int) -> Callable[[], object]:
     text = json.dumps({"stack": stack, "open_boxes": open_boxes, "misspelt": misspelt}[kind](n))
     top = f"box_{n - 2}"
@@ -100,11 +129,38 @@ def scene_work(kind: str, n: int) -> Callable[[], object]:
     return run
 
 
+def instructions(kind: str, n: int) -> int:
+    """The instructions one read-compile-verify of a ``kind`` scene of ``n`` nodes executes: a child
+    process under cachegrind running it once and twice, the difference of the two counts (start-up,
+    imports and building the input cancel out)."""
+    counts = []
+    for runs in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp:
+            done = subprocess.run(["valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={tmp}/cg",
+                                   sys.executable, __file__, "--child", kind, str(n), str(runs)],
+                                  capture_output=True, text=True, check=True)
+        m = re.search(r"I\s+refs:\s+([\d,]+)", done.stderr)
+        if m is None:
+            raise RuntimeError(f"no instruction count in cachegrind's output:\n{done.stderr[-500:]}")
+        counts.append(int(m.group(1).replace(",", "")))
+    return counts[1] - counts[0]
+
+
 def main() -> int:
+    if sys.argv[1:2] == ["--child"]:  # under cachegrind: the work of one scene row, `runs` times
+        kind, n, runs = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+        work = scene_work(kind, n)
+        for _ in range(runs):
+            work()
+        return 0
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--max-nodes", type=int, default=100_000)
+    ap.add_argument("--instructions", action="store_true",
+                    help="also count each scene row's instructions under cachegrind (valgrind on PATH)")
     args = ap.parse_args()
+    if args.instructions and shutil.which("valgrind") is None:
+        ap.error("--instructions needs valgrind on PATH")
     ok = True
     v = Verifier(compile_graph(from_dict(SMALL)))
     print(f"{'reply shape':<12} {'10 KB':>9} {'100 KB':>9} {'1 MB':>9}   ratios (x10 in size)")
@@ -121,8 +177,7 @@ def main() -> int:
     print(f"\n{'scene':<12} " + " ".join(f"{s // 1000:>7}k" for s in sizes) + "   ratios")
     big = 0.0
     for kind in ("stack", "open_boxes", "misspelt"):
-        walls: list[float] = []
-        times = [best(scene_work(kind, n), args.repeat, wall=walls) for n in sizes]
+        walls, times = interleaved([scene_work(kind, n) for n in sizes], args.repeat)
         ratios = [b / a for a, b in zip(times, times[1:])]
         print(f"{kind:<12} " + " ".join(f"{t:7.3f}s" for t in times) + "   " + " ".join(f"{r:5.1f}" for r in ratios)
               + f"   (wall {walls[-1]:.3f} s)")
@@ -131,6 +186,14 @@ def main() -> int:
             big = max(big, walls[-1])
     if sizes and sizes[-1] == 100_000:
         ok &= _bar(f"a 100k-node scene reads, compiles and verifies within 5 s (slowest {big:.2f} s)", big <= 5)
+    if args.instructions:
+        print(f"\n{'instructions':<12} " + " ".join(f"{s // 1000:>7}k" for s in sizes) + "   ratios (cachegrind)")
+        for kind in ("stack", "open_boxes", "misspelt"):
+            counts = [instructions(kind, n) for n in sizes]
+            ratios = [b / a for a, b in zip(counts, counts[1:])]
+            print(f"{kind:<12} " + " ".join(f"{c / 1e6:7.0f}M" for c in counts) + "   "
+                  + " ".join(f"{r:5.2f}" for r in ratios))
+            ok &= _bar(f"scene '{kind}': instructions grow at most ~x11 per x10", max(ratios, default=0) <= 11)
     return 0 if ok else 1
 
 

@@ -207,3 +207,29 @@ def test_cell_and_action_weights_repeat_rows_deterministically(data):
     other_place = lambda r: r["cell"] != "sod-easy" and answer_word(r) == "place"  # noqa: E731
     assert count(heavy, easy) == 3 * count(plain, easy) > 0
     assert 0 < count(heavy, other_place) < count(plain, other_place)
+
+
+def test_depth_balance_evens_the_distances_of_a_scene(data):
+    from collections import Counter
+
+    from gsr_sym.train.config import DataSpec
+    from gsr_sym.train.data import depth_key, depth_weights, load_rows
+
+    plain = load_rows(DataSpec(folders=(str(data),)))
+    w = depth_weights(plain, 1.0)
+    assert abs(sum(w) / len(w) - 1) < 1e-9
+    count = Counter(depth_key(r) for r in plain)
+    crowded = max(count, key=count.get)
+    sparse = min(count, key=count.get)
+    assert count[crowded] >= 3 * count[sparse]  # the set has crowded and sparse distances
+    by_key: dict = {}
+    for r, x in zip(plain, w):
+        by_key[depth_key(r)] = by_key.get(depth_key(r), 0.0) + x
+    # at 1 every (scene, distance) carries the same total weight
+    assert max(by_key.values()) - min(by_key.values()) < 1e-9
+    spec = DataSpec(folders=(str(data),), depth_balance=1.0)
+    heavy = load_rows(spec)
+    assert heavy == load_rows(spec)  # seeded
+    taken = Counter(depth_key(r) for r in heavy)
+    assert taken[sparse] / count[sparse] > 2 * taken[crowded] / count[crowded]
+    assert load_rows(DataSpec(folders=(str(data),), depth_balance=0.0)) == plain

@@ -80,6 +80,11 @@ class DataSpec:
     cell_weights: dict[str, float] = field(default_factory=dict)
     #: the same by the answer's first word (``pick``, ``place``, ``open``, ``close``, ``END`` …); the two multiply
     action_weights: dict[str, float] = field(default_factory=dict)
+    #: 0 (off) to 1: a row's weight is also divided by ``k ** depth_balance``, where ``k`` is the number
+    #: of rows of its scene at the same distance to the goal (``len(actions)``), then all are scaled
+    #: back to the same total.  Orders of a plan share their first steps (one row) and differ later
+    #: (many rows); at 1 every distance of a scene counts alike
+    depth_balance: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)

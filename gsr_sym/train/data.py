@@ -44,7 +44,7 @@ def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...
     if not rows:
         raise TrainError(f"no rows of split '{split}' and kinds {list(kinds)}", where=", ".join(spec.folders))
     rows.sort(key=lambda r: r["id"])  # a stable order before the seeded shuffle: folders may be listed any way
-    if split == spec.split and (spec.cell_weights or spec.action_weights):
+    if split == spec.split and (spec.cell_weights or spec.action_weights or spec.depth_balance):
         rows = weighted(rows, spec)
     random.Random(spec.seed).shuffle(rows)
     limit = limit if limit is not None else spec.max_samples
@@ -61,13 +61,31 @@ def answer_word(row: dict[str, Any]) -> str:
     return words[0] if words else ""
 
 
+def depth_key(row: dict[str, Any]) -> tuple[str, int]:
+    """A row's scene and its distance to the goal (the length of the plan the row's answer starts)."""
+    return row.get("scene_id", row["id"]), len(row.get("actions") or ())
+
+
+def depth_weights(rows: list[dict[str, Any]], power: float) -> list[float]:
+    """``1 / k ** power`` per row (``k``: the rows of the row's :func:`depth_key`), scaled to mean 1."""
+    from collections import Counter
+
+    keys = [depth_key(r) for r in rows]
+    count = Counter(keys)
+    w = [count[k] ** -power for k in keys]
+    mean = sum(w) / len(w)
+    return [x / mean for x in w]
+
+
 def weighted(rows: list[dict[str, Any]], spec: DataSpec) -> list[dict[str, Any]]:
     """``rows`` with each row taken ``w = cell_weights[cell] * action_weights[answer word]`` times
-    (1 for a name not given): ``int(w)`` copies and one more with probability ``w - int(w)``, drawn
-    from the row's id and the seed, so a weighted set is the same on every run."""
+    (1 for a name not given), times its :func:`depth_weights` when ``depth_balance`` is set:
+    ``int(w)`` copies and one more with probability ``w - int(w)``, drawn from the row's id and the
+    seed, so a weighted set is the same on every run."""
     out = []
-    for r in rows:
-        w = spec.cell_weights.get(r.get("cell", ""), 1.0) * spec.action_weights.get(answer_word(r), 1.0)
+    depth = depth_weights(rows, spec.depth_balance) if spec.depth_balance else [1.0] * len(rows)
+    for r, d in zip(rows, depth):
+        w = d * spec.cell_weights.get(r.get("cell", ""), 1.0) * spec.action_weights.get(answer_word(r), 1.0)
         n = int(w)
         if w - n > 0 and random.Random(f"{spec.seed}/{r['id']}").random() < w - n:
             n += 1
