@@ -113,6 +113,13 @@ def _parser() -> argparse.ArgumentParser:
     dg.add_argument("--seed", type=int, default=0, help="the dataset seed (default 0)")
     dg.add_argument("--shard", help="i/n: make only the shards whose index is i modulo n")
     dg.add_argument("--no-intermediate", action="store_true", help="no plans from intermediate states")
+    dg.add_argument("--per-scene", type=_positive, help="samples drawn from each scene (default 1200)")
+    dg.add_argument("--kinds", help="only these sample kinds, comma-separated (e.g. planning)")
+    dg.add_argument("--variants", type=int, help="augmented copies of each sample (default 0: all of the paper's factors)")
+    dg.add_argument("--prompt", help="planning samples in a policy template's form (compact, grounded)")
+    dg.add_argument("--cells", help="scenes of these GSR-Bench cells only, comma-separated (e.g. sod-easy,sas-simple)")
+    dg.add_argument("--orders", choices=("swaps", "shuffled"), help="how a plan's other orders are found (default swaps)")
+    dg.add_argument("--reorders", type=int, help="at most this many other orders of each plan (default 3)")
     dg.add_argument("--check", metavar="DIR", help="re-verify every sample of a generated folder")
     dg.add_argument("--quiet", action="store_true", help="no progress bar")
     # Commands whose parsers live with their (heavy, optional) subsystems; each gets the rest of argv.
@@ -381,6 +388,21 @@ def _generate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _set_options(args: argparse.Namespace) -> dict:
+    """The SetPlan fields given on the command line (the rest keep their defaults)."""
+    def words(text: str) -> tuple[str, ...]:
+        return tuple(w.strip() for w in text.split(",") if w.strip())
+
+    out: dict = {}
+    for key in ("per_scene", "variants", "prompt", "orders", "reorders"):
+        if getattr(args, key) is not None:
+            out[key] = getattr(args, key)
+    for key in ("kinds", "cells"):
+        if getattr(args, key) is not None:
+            out[key] = words(getattr(args, key))
+    return out
+
+
 def _datagen(args: argparse.Namespace) -> int:
     from gsr_sym.errors import GsrError
 
@@ -411,7 +433,8 @@ def _datagen(args: argparse.Namespace) -> int:
     if args.samples is None and (Path(args.out) / "config.json").is_file():
         plan = load_plan(args.out)
     else:
-        plan = SetPlan(samples=args.samples or 20_000, seed=args.seed, intermediate=not args.no_intermediate)
+        plan = SetPlan(samples=args.samples or 20_000, seed=args.seed, intermediate=not args.no_intermediate,
+                       **_set_options(args))
     import time
 
     t0 = time.perf_counter()

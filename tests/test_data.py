@@ -134,6 +134,24 @@ def test_cli_datagen_and_check(dataset, tmp_path, capsys):
     assert main(["datagen", "--out", str(tmp_path / "x"), "--shard", "3/2"]) == 2
 
 
+def test_cli_datagen_options_make_the_python_plans_set(tmp_path, capsys):
+    from gsr_sym.data import SetPlan, run
+
+    plan = SetPlan(samples=120, seed=3, per_scene=60, kinds=("planning",), variants=1, prompt="grounded",
+                   cells=("sod-easy", "sas-general"), orders="shuffled", reorders=4)
+    want = run(tmp_path / "py", plan, workers=1, progress=False)
+    assert main(["datagen", "--samples", "120", "--seed", "3", "--per-scene", "60", "--kinds", "planning",
+                 "--variants", "1", "--prompt", "grounded", "--cells", "sod-easy, sas-general", "--orders", "shuffled",
+                 "--reorders", "4", "--out", str(tmp_path / "cli"), "--quiet"]) == 0
+    assert want["content_hash"][:16] in capsys.readouterr().out
+    assert (tmp_path / "cli" / "config.json").read_bytes() == (tmp_path / "py" / "config.json").read_bytes()
+    # a bad option is refused before anything is written
+    for bad in (["--prompt", "nonsense"], ["--cells", "sod-easyy"], ["--kinds", "planing"], ["--reorders", "99"]):
+        assert main(["datagen", "--samples", "10", "--out", str(tmp_path / "bad"), "--quiet", *bad]) == 2
+        assert not (tmp_path / "bad").exists()
+    assert "unknown template 'nonsense'" in capsys.readouterr().err
+
+
 def test_datasets_reads_the_shards(dataset):
     datasets = pytest.importorskip("datasets")
     ds = datasets.load_dataset("json", data_files=sorted(str(p) for p in (dataset / "shards").glob("*.jsonl")))

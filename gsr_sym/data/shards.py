@@ -276,6 +276,13 @@ def _work(args: tuple[str, SetPlan, int]) -> dict[str, Any]:
 def run(out: str | Path, plan: SetPlan, *, workers: int = 1, shard: tuple[int, int] | None = None,
         progress: bool = False) -> dict[str, Any] | None:
     """Make the missing shards with ``workers`` processes; write the manifest when all are done."""
+    if plan.prompt:  # an unknown template is refused before the folder is made
+        from gsr_sym.data.samples import LabelError, prompt_template
+
+        try:
+            prompt_template(plan.prompt)
+        except LabelError as exc:
+            raise DataError(exc.message.removeprefix("template: "), where="prompt") from None
     out = prepare(out, plan)
     todo = pending(out, plan, shard)
     total = sum(plan.quota(s) for i in todo for s in plan.scene_range(i))
