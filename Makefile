@@ -36,7 +36,7 @@ clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build dist
 
 # The learned-reasoning experiment (docs/training.md): data -> SFT -> GRPO -> GSR-Bench table, resumable
-# (rerun to continue), one torch thread per process, ~55 min on 2 cores; writes results/experiment/table.md.
+# (rerun to continue), one torch thread per process, ~62 min on 2 cores; writes results/experiment/table.md.
 .PHONY: experiment
 experiment: $(VENV)/.test
 	HF_HUB_OFFLINE=1 GSR_SYM_TORCH_THREADS=1 nice $(PY) -m gsr_sym.train.experiment --out results/experiment

@@ -8,7 +8,7 @@ Stages (each skipped when its output exists, each resumable inside):
    each, in the grounded template (:func:`data_plan`, :func:`focus_plan`; folders ``data`` and
    ``data-focus``);
 2. ``sft``: configs/cpu-sft.toml (a scratch Qwen3-architecture decoder on those samples, weighted by
-   cell and answer);
+   cell, answer and distance to the goal);
 3. ``grpo``: configs/cpu-grpo.toml (from the SFT checkpoint, the verifier's rewards);
 4. ``eval``: GSR-Bench runs, one folder each under ``bench/``: random and the planner on all 180
    tasks, SmolLM2 zero-shot (free, rank, feedback) on the first 5 tasks of every cell with a short
