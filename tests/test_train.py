@@ -233,3 +233,16 @@ def test_depth_balance_evens_the_distances_of_a_scene(data):
     taken = Counter(depth_key(r) for r in heavy)
     assert taken[sparse] / count[sparse] > 2 * taken[crowded] / count[crowded]
     assert load_rows(DataSpec(folders=(str(data),), depth_balance=0.0)) == plain
+
+
+@pytest.mark.parametrize("field, value", [("depth_balance", 1.5), ("depth_balance", "1"), ("depth_balance", -0.1),
+                                          ("cell_weights", {"sod-easy": -1.0}), ("action_weights", {"place": "x"}),
+                                          ("action_weights", {"END": float("nan")})])
+def test_bad_weights_are_refused_with_the_field(data, field, value):
+    from gsr_sym.train.config import DataSpec
+    from gsr_sym.train.data import load_rows
+    from gsr_sym.train.errors import TrainError
+
+    with pytest.raises(TrainError) as err:
+        load_rows(DataSpec(folders=(str(data),), **{field: value}))
+    assert f"data.{field}" in str(err.value)

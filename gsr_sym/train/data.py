@@ -10,6 +10,7 @@ system and user turns, and ``scene`` and ``goal`` are the columns the reward fun
 from __future__ import annotations
 
 import json
+import math
 import random
 from collections.abc import Iterator
 from pathlib import Path
@@ -45,6 +46,7 @@ def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...
         raise TrainError(f"no rows of split '{split}' and kinds {list(kinds)}", where=", ".join(spec.folders))
     rows.sort(key=lambda r: r["id"])  # a stable order before the seeded shuffle: folders may be listed any way
     if split == spec.split and (spec.cell_weights or spec.action_weights or spec.depth_balance):
+        check_weights(spec)
         rows = weighted(rows, spec)
     random.Random(spec.seed).shuffle(rows)
     limit = limit if limit is not None else spec.max_samples
@@ -59,6 +61,24 @@ def answer_word(row: dict[str, Any]) -> str:
         text = text.rsplit("Action:", 1)[1]
     words = text.split()
     return words[0] if words else ""
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def check_weights(spec: DataSpec) -> None:
+    """Refuse a weight that is not a finite number ``>= 0`` and a ``depth_balance`` outside 0 … 1."""
+    from gsr_sym.errors import shown
+
+    if not _number(spec.depth_balance) or not 0 <= spec.depth_balance <= 1:
+        raise TrainError(f"depth_balance is a number from 0 to 1, got {shown(repr(spec.depth_balance))}",
+                         where="data.depth_balance")
+    for name in ("cell_weights", "action_weights"):
+        for key, w in getattr(spec, name).items():
+            if not _number(w) or w < 0:
+                raise TrainError(f"the weight of '{shown(str(key))}' must be a number >= 0, got {shown(repr(w))}",
+                                 where=f"data.{name}")
 
 
 def depth_key(row: dict[str, Any]) -> tuple[str, int]:
