@@ -80,19 +80,9 @@ def misspelt(n: int) -> dict:
     return d
 
 
-def best(f: Callable[[], object], repeat: int, *, wall: list[float] | None = None) -> float:
-    """The least CPU time of ``repeat`` runs (at least 5 when a run takes under 0.2 s); the least
-    wall-clock time is appended to ``wall``."""
-    t = w = float("inf")
-    runs = 0
-    while runs < repeat or (runs < 5 and t < 0.2):
-        w0, t0 = time.perf_counter(), time.process_time()
-        f()
-        t, w = min(t, time.process_time() - t0), min(w, time.perf_counter() - w0)
-        runs += 1
-    if wall is not None:
-        wall.append(w)
-    return t
+def best(f: Callable[[], object], repeat: int) -> float:
+    """The least CPU time of ``repeat`` runs (at least 5 when a run takes under 0.2 s)."""
+    return interleaved([f], repeat)[1][0]
 
 
 def interleaved(works: list[Callable[[], object]], repeat: int) -> tuple[list[float], list[float]]:

@@ -83,6 +83,13 @@ class SetPlan:
         if self.orders not in ORDERS:
             raise DataError(f"orders must be one of {', '.join(ORDERS)}, got '{shown(str(self.orders))}'",
                             where="orders")
+        if self.prompt:  # an unknown template is refused here, before any folder is made
+            from gsr_sym.data.samples import LabelError, prompt_template
+
+            try:
+                prompt_template(self.prompt)
+            except LabelError as exc:
+                raise DataError(exc.message.removeprefix("template: "), where="prompt") from None
 
     def to_dict(self) -> dict[str, Any]:
         """The plan as config.json holds it; the options added later appear only when set, so an
@@ -276,13 +283,6 @@ def _work(args: tuple[str, SetPlan, int]) -> dict[str, Any]:
 def run(out: str | Path, plan: SetPlan, *, workers: int = 1, shard: tuple[int, int] | None = None,
         progress: bool = False) -> dict[str, Any] | None:
     """Make the missing shards with ``workers`` processes; write the manifest when all are done."""
-    if plan.prompt:  # an unknown template is refused before the folder is made
-        from gsr_sym.data.samples import LabelError, prompt_template
-
-        try:
-            prompt_template(plan.prompt)
-        except LabelError as exc:
-            raise DataError(exc.message.removeprefix("template: "), where="prompt") from None
     out = prepare(out, plan)
     todo = pending(out, plan, shard)
     total = sum(plan.quota(s) for i in todo for s in plan.scene_range(i))
