@@ -30,7 +30,7 @@ mapping is reversible.  Ids that differ only in case are refused.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
 from gsr_sym.errors import CompileError, GoalError, shown
@@ -39,7 +39,7 @@ from gsr_sym.pddl.formula import Formula, Ground, ground, is_conjunctive, parse_
 from gsr_sym.pddl.sexpr import SExpr
 from gsr_sym.resources import DomainBundle, resolve_domain
 from gsr_sym.scene_graph import Edge, SceneGraph, scene_graph
-from gsr_sym.taxonomy import Category
+from gsr_sym.taxonomy import Category, Taxonomy
 
 _KEYWORDS = frozenset({"and", "or", "not", "imply", "forall", "exists", "when", "either", "define", "domain",
                        "problem", "object", "robot"})
@@ -292,20 +292,26 @@ def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None
 
 
 def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
-                ) -> tuple[dict[str, str], dict[str, str], list[str]]:
-    """(id -> PDDL name, PDDL name -> id, the PDDL names in node order)."""
+                ) -> tuple[dict[str, str], dict[str, str], list[str], bool]:
+    """(id -> PDDL name, PDDL name -> id, the PDDL names in node order, whether every id is its own
+    name).  When every id is, the two maps are one dict (each the identity)."""
     reserved = set(domain.types) | set(domain.predicates) | set(domain.schemas) | set(domain.constants)
     reserved |= _KEYWORDS | set(colors)
     if "level" in domain.predicates:  # the count objects of counted room (household)
         reserved |= set(COUNTS)
     name_list: list[str] = []
+    same = True
     for n in graph.nodes:
         nid = n.id
         name = nid if nid.islower() else nid.lower()  # the id itself when already lower case
         if name in reserved:
             name += "_obj"
+        if name is not nid:
+            same = False
         name_list.append(name)
-    ids = dict(zip([n.id for n in graph.nodes], name_list))
+    ids = dict(zip(name_list, name_list)) if same else dict(zip([n.id for n in graph.nodes], name_list))
+    if same:
+        return ids, ids, name_list, True
     names = dict(zip(name_list, ids))
     if len(names) < len(ids):  # two ids, one name: find the first pair, in node order
         taken: dict[str, str] = {}
@@ -316,7 +322,7 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
                 raise CompileError(f"ids '{taken[name]}' and '{nid}' are the same PDDL name '{name}' "
                                    f"({why}); rename one", where=f"node '{nid}'")
             taken[name] = nid
-    return ids, names, name_list
+    return ids, names, name_list, False
 
 
 #: the predicates _compile puts in its `static` set, and those of its `fluent` set other than the
@@ -326,6 +332,28 @@ _STATIC_ADDS = frozenset({"zero", "succ", "positive", "within", "inner-within", 
                           "fits", "bears", "anchored", "beneath"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
                           "clear", "opened", "closed", "turned-on", "turned-off"})
+
+
+#: the predicates whose compile passes read the category of every node (household)
+_EVERY_CATEGORY = frozenset({"fits", "bears", "anchored", "level", "inner-level"})
+
+
+class _CategoryOf(Mapping[str, Category]):
+    """A node's category by id, looked up when asked (for a compile that asks of few nodes)."""
+
+    def __init__(self, graph: SceneGraph, tax: "Taxonomy") -> None:
+        self._graph, self._tax = graph, tax
+
+    def __getitem__(self, nid: str) -> Category:
+        name = self._graph.node(nid).category
+        cat = self._tax.categories.get(name)
+        return cat if cat is not None else self._tax.get(name, where=f"node '{nid}'")
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._graph.ids)
+
+    def __len__(self) -> int:
+        return len(self._graph.nodes)
 
 
 def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal: str | SExpr | None = None,
@@ -357,7 +385,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     for n in nodes:
         cat = known.get(n.category)
         cat_list.append(cat if cat is not None else tax.get(n.category, where=f"node '{n.id}'"))
-    cats: dict[str, Category] = dict(zip([n.id for n in nodes], cat_list))
+    # id -> category: a dict where the household passes below read every node's, else a few
+    # lookups (inside edges' targets, parts, the held object) through the graph's own index
+    cats: Mapping[str, Category] = dict(zip([n.id for n in nodes], cat_list)) \
+        if not _EVERY_CATEGORY.isdisjoint(domain.predicates) else _CategoryOf(graph, tax)
     color_list: list[str | None] = []  # each node's colour, lower-cased (the has-color atom's)
     valid_colors: set[str] = set()
     for n in nodes:
@@ -373,7 +404,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         color_list.append(c.lower())
     # every palette colour is an object, so a goal may name a colour no node has
     colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
-    ids, names, name_list = _pddl_names(graph, domain, colors)
+    ids, names, name_list, same = _pddl_names(graph, domain, colors)
     objects = dict(zip(name_list, [c.type for c in cat_list]))
     objects.update({c: "color" for c in colors})
     # supports with counted room (household: an item support of capacity N > 1, furniture with a
@@ -401,7 +432,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         rel = e.relation
         if rel not in SG_RELATIONS:
             continue
-        s, t = ids[e.source], ids[e.target]
+        s, t = (e.source, e.target) if same else (ids[e.source], ids[e.target])
         if rel == "inside":
             if not cats[e.target].container:
                 raise CompileError(f"'{e.source} inside {e.target}': {e.target} is a {cats[e.target].name},"

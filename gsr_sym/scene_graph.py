@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -214,27 +214,55 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
             if n.id in once:
                 problems.append(f"node '{shown(n.id)}': id used twice")
             once.add(n.id)
-    # keyed by (source, relation, target): a tuple hashes in C, an Edge through its __hash__
-    seen: dict[tuple[str, str, str], Edge] = {}
+    # Each edge once, in its canonical direction and first-seen order.  An object's first
+    # ontop/inside edge is kept in `support` (source -> edge), which the consistency checks read
+    # too; a repeat of it is dropped there, and only the rest (beside edges, an object's further
+    # locations) go through a set of (source, relation, target) keys.
+    canonical: list[Edge] = []
+    support: dict[str, Edge] = {}
+    seen: set[tuple[str, str, str]] = set()
+    further: list[str] = []  # the objects with a second location (an error, listed below)
+    keep, first = canonical.append, support.setdefault
     for e in edges:
-        if e.relation not in RELATIONS:
-            problems.append(f"edge '{_e(e)}': unknown relation '{shown(e.relation)}'"
-                            f"{_hint(problems, e.relation, RELATIONS)}")
-            continue
-        for end in (e.source, e.target):
-            if end not in index:
-                problems.append(f"edge '{_e(e)}': no node '{shown(end)}'{_hint(problems, end, index)}")
-        if e.source == e.target:
-            problems.append(f"edge '{_e(e)}': relates a node to itself")
         rel = e.relation
+        if rel not in RELATIONS:
+            problems.append(f"edge '{_e(e)}': unknown relation '{shown(rel)}'"
+                            f"{_hint(problems, rel, RELATIONS)}")
+            continue
+        src, tgt = e.source, e.target
+        if src not in index:
+            problems.append(f"edge '{_e(e)}': no node '{shown(src)}'{_hint(problems, src, index)}")
+        if tgt not in index:
+            problems.append(f"edge '{_e(e)}': no node '{shown(tgt)}'{_hint(problems, tgt, index)}")
+        if src == tgt:
+            problems.append(f"edge '{_e(e)}': relates a node to itself")
         # an edge already in its canonical direction is kept, not rebuilt
-        c = e if rel == "ontop" or rel == "inside" else canonical_edge(e.source, rel, e.target)
-        seen.setdefault((c.source, c.relation, c.target), c)
-    canonical = tuple(seen.values())
-    problems += consistency_problems(index, canonical, holding)
+        c = e if rel == "ontop" or rel == "inside" else canonical_edge(src, rel, tgt)
+        if c.relation != "beside":
+            had = first(c.source, c)
+            if had is c:
+                keep(c)
+                continue
+            if had.relation == c.relation and had.target == c.target:
+                continue  # the object's first location, again
+            further.append(c.source)
+        key = (c.source, c.relation, c.target)
+        if key not in seen:
+            seen.add(key)
+            keep(c)
+    problems += consistency_problems(index, canonical, holding, support, further)
     if problems:
         raise SceneGraphError(_listing(problems))
-    return SceneGraph(nodes, canonical, holding, MappingProxyType(dict(meta or {})))
+    return _graph(tuple(canonical), nodes, holding, MappingProxyType(dict(meta or {})), index)
+
+
+def _graph(edges: tuple[Edge, ...], nodes: tuple[Node, ...], holding: str | None, meta: Mapping[str, Any],
+           index: dict[str, Node]) -> SceneGraph:
+    """A checked graph with the id index :func:`scene_graph` built (not built again)."""
+    g = object.__new__(SceneGraph)
+    for name, value in (("nodes", nodes), ("edges", edges), ("holding", holding), ("meta", meta), ("_index", index)):
+        object.__setattr__(g, name, value)
+    return g
 
 
 _LISTED = 20
@@ -257,8 +285,11 @@ def _listing(problems: list[str], limit: int = _LISTED) -> str:
     return f"{len(problems)} problems in the scene graph:\n  " + "\n  ".join(head) + more
 
 
-def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], holding: str | None) -> list[str]:
-    """Physical-consistency problems of canonical ``edges`` (empty when consistent)."""
+def consistency_problems(index: Mapping[str, Node], edges: Sequence[Edge], holding: str | None,
+                         first: Mapping[str, Edge] | None = None, further: Iterable[str] = ()) -> list[str]:
+    """Physical-consistency problems of canonical ``edges`` (empty when consistent).  When the
+    caller has them (:func:`scene_graph`), ``first`` maps each object to its first ontop/inside
+    edge and ``further`` lists the objects with another."""
     problems: list[str] = []
     owners: dict[str, list[str]] = {}
     for n in index.values():
@@ -277,16 +308,20 @@ def consistency_problems(index: Mapping[str, Node], edges: tuple[Edge, ...], hol
     for p, own in owners.items():
         if len(own) > 1:
             problems.append(f"node '{shown(p)}': is a part of {len(own)} objects ({shown(', '.join(own))})")
-    support: dict[str, str] = {}  # each object -> the target of its first ontop/inside edge
-    multi: set[str] = set()  # the objects with more than one
-    for e in edges:
-        rel = e.relation
-        if rel == "ontop" or rel == "inside":
-            src = e.source
-            if src in support:
-                multi.add(src)
-            else:
-                support[src] = e.target
+    multi: set[str] = set()  # the objects with more than one ontop/inside edge
+    if first is None:
+        found: dict[str, Edge] = {}
+        for e in edges:
+            rel = e.relation
+            if rel == "ontop" or rel == "inside":
+                if e.source in found:
+                    multi.add(e.source)
+                else:
+                    found[e.source] = e
+        first = found
+    else:
+        multi = set(further)
+    support = first  # each object -> its first ontop/inside edge
     more: dict[str, list[Edge]] = {}  # all their ontop/inside edges (a second pass, only if any)
     if multi:
         for e in edges:
@@ -330,17 +365,20 @@ def _chain(cycle: list[str]) -> str:
     return shown(text, 400)
 
 
-def _cycles(parent: Mapping[str, str]) -> list[list[str]]:
-    """The cycles of a functional graph (every node has at most one parent), in linear time."""
+def _cycles(parent: Mapping[str, str] | Mapping[str, Edge]) -> list[list[str]]:
+    """The cycles of a functional graph (every node has at most one parent: a node id, or an edge
+    whose target is the parent), in linear time."""
     walk_of: dict[str, int] = {}  # node -> the walk that reached it first
     out: list[list[str]] = []
     get_walk, get_parent = walk_of.get, parent.get
-    for walk, start in enumerate(parent):
+    edges = bool(parent) and isinstance(next(iter(parent.values())), Edge)
+    for walk, (start, up) in enumerate(parent.items()):
         if start in walk_of:
             continue
-        path: list[str] = []
-        cur: str | None = start
-        while cur is not None:
+        walk_of[start] = walk
+        path: list[str] = [start]
+        cur = up.target if edges else up  # type: ignore[union-attr]
+        while True:
             w = get_walk(cur)
             if w is not None:
                 if w == walk:  # this walk came back to itself: a cycle
@@ -351,7 +389,7 @@ def _cycles(parent: Mapping[str, str]) -> list[list[str]]:
                 break
             walk_of[cur] = walk
             path.append(cur)
-            cur = nxt
+            cur = nxt.target if edges else nxt  # type: ignore[union-attr,assignment]
     return out
 
 

@@ -365,3 +365,71 @@ def test_every_problem_is_listed_at_once():
     msg = _raise_message({"nodes": [{"id": "a", "category": "box", "states": ["open", "closed"]}, NODES[0]],
                           "edges": [["a", "ontopp", "table_1"], ["ghost", "ontop", "table_1"]]})
     assert "3 problems" in msg and "'a'" in msg and "ontopp" in msg and "'ghost'" in msg
+
+
+def _reference_edges(raw: list[list[str]]) -> list[tuple[str, str, str]]:
+    """The canonical edges as the plain algorithm finds them: every edge turned canonical, kept once,
+    in first-seen order."""
+    out: dict[tuple[str, str, str], None] = {}
+    for s, r, t in raw:
+        c = canonical_edge(s, r, t)
+        out.setdefault((c.source, c.relation, c.target), None)
+    return list(out)
+
+
+@SETTINGS
+@given(scene_dicts(), st.data())
+def test_edges_are_kept_once_in_first_seen_order_and_extra_locations_named(d, data):
+    """scene_graph keeps an object's first location in its support map and drops repeats of it
+    there; the result (or the problems listed) is that of the plain dedupe by a set of keys."""
+    ids = [n["id"] for n in d["nodes"]]
+    raw = [list(e) for e in d["edges"]]
+    for _ in range(data.draw(st.integers(0, 6))):
+        how = data.draw(st.sampled_from(["repeat", "inverse", "new"]))
+        if how != "new" and raw:
+            e = data.draw(st.sampled_from(raw))
+            raw.insert(data.draw(st.integers(0, len(raw))), e if how == "repeat" else _inverse(e))
+        else:
+            s, t = data.draw(st.sampled_from(ids)), data.draw(st.sampled_from(ids))
+            assume(s != t)
+            raw.append([s, data.draw(st.sampled_from(["ontop", "inside", "under", "contains", "beside"])), t])
+    want = _reference_edges(raw)
+    located: dict[str, list[tuple[str, str, str]]] = {}
+    for e in want:
+        if e[1] != "beside":
+            located.setdefault(e[0], []).append(e)
+    try:
+        g = from_dict({**d, "edges": raw})
+    except SceneGraphError as exc:
+        multi = sorted(x for x, es in located.items() if len(es) > 1)
+        assume(multi)  # refused for another reason (a cycle, a non-container): checked elsewhere
+        assert f"node '{multi[0]}'" in str(exc) or len(multi) > 20
+        return
+    assert [(e.source, e.relation, e.target) for e in g.edges] == want
+    assert all(len(es) == 1 for es in located.values())
+    assert g.node(ids[0]).id == ids[0] and set(g.ids) == set(ids)
+
+
+def test_compile_reads_categories_and_names_alike_with_and_without_renamed_ids():
+    """compile shares one identity map when every id is its PDDL name, and looks a category up by
+    id only where it is asked (inside edges' targets, parts, the held object): both paths give
+    the same atoms, and their errors name the node at fault."""
+    nodes = [{"id": "table_1", "category": "table"}, {"id": "red_box", "category": "box", "states": ["open"]},
+             {"id": "cube_1", "category": "cube"}, {"id": "cube_2", "category": "cube"},
+             {"id": "cabinet_1", "category": "cabinet", "parts": ["cabinet_1_drawer_top", "cabinet_1_drawer_bottom"]},
+             {"id": "cabinet_1_drawer_top", "category": "drawer"}, {"id": "cabinet_1_drawer_bottom", "category": "drawer"}]
+    edges = [["red_box", "ontop", "table_1"], ["cube_1", "inside", "red_box"], ["cabinet_1", "ontop", "table_1"]]
+    same = compile_graph(from_dict({"nodes": nodes, "edges": edges, "robot": {"holding": "cube_2"}}))
+    assert same.ids is same.names and same.ids["cube_1"] == "cube_1"
+    upper = [dict(n, id=n["id"].replace("cube_1", "Cube_1")) for n in nodes]
+    renamed = compile_graph(from_dict({"nodes": upper, "robot": {"holding": "cube_2"},
+                                       "edges": [[e[0].replace("cube_1", "Cube_1"), e[1], e[2]] for e in edges]}))
+    assert renamed.ids is not renamed.names and renamed.names["cube_1"] == "Cube_1"
+    assert renamed.init == same.init and renamed.static == same.static
+    assert ("inside", "cube_1", "red_box") in same.init and ("holding", "cube_2") in same.init
+    assert ("guard", "cabinet_1_drawer_top", "cabinet_1_drawer_bottom") in same.static
+    with pytest.raises(CompileError, match="cube_2 is a cube, which cannot hold things inside"):
+        compile_graph(from_dict({"nodes": nodes, "edges": [["red_box", "ontop", "table_1"], ["cube_1", "inside", "cube_2"]]}))
+    with pytest.raises(CompileError, match="holds table_1, a table that cannot be moved") as info:
+        compile_graph(from_dict({"nodes": nodes, "edges": edges[:2], "robot": {"holding": "table_1"}}))
+    assert info.value.where == "robot"
