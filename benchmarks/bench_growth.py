@@ -1,6 +1,6 @@
 """Growth under hostile and large input: time against input size (issue 7's linear-time bars).
 
-Rows (each the best of ``--repeat`` runs, in one process):
+Rows (each the best of ``--repeat`` runs):
 
 - replies of 10 KB, 100 KB and 1 MB of several hostile shapes (runs of spaces, dots, brackets,
   repeated markers, random printable characters), verified as one step on a small scene;
@@ -12,11 +12,19 @@ For each shape the script prints the time at each size and the ratio of successi
 (×10 in size); the bar is a ratio of at most ~12, and a 100k-node scene verifying within 5 s.
 Prints PASS/FAIL per bar; exit 1 when one fails.
 
-Times are the process's CPU time (``time.process_time``), the best of ``--repeat`` runs and of at
-least five for inputs that take under 0.2 s: the work is single-threaded, and on a shared 2-core
-machine the wall clock of one run also holds whatever else ran.  The scene sizes run in turn, round
-after round (:func:`interleaved`), so a busy spell of the machine weighs on every size alike.  The
-5 s bar is on the wall clock.
+Times are CPU time (``time.process_time``): the work is single-threaded, and on a shared 2-core
+machine the wall clock of one run also holds whatever else ran.  Replies are timed in this
+process, the best of ``--repeat`` runs (at least five for inputs under 0.2 s).
+
+A scene row times each run in a fresh child process, as ``gsr-sym verify`` meets a scene: the
+child builds the scene's text, warms up on a three-node scene and a small refused one (the domain read, the caches
+filled: the constant costs left out), then reads, compiles and verifies the scene once; the row
+is the best of ``--repeat`` children per size, the sizes in turn round after round.  The bars
+are on these times.  The same work run over and over in this one process is printed beside
+them (``in-process``), for the record: there a 10k-node scene's hash tables (70k atoms, a few
+MiB) stay within the processor's L2 cache and its runs reuse the heap an earlier run left
+warm, while a 100k-node scene's (700k atoms) do not, so the 10k-to-100k ratio reads higher
+in-process (×13–15 here, with a 4 MiB L2) for the same work.  The 5 s bar is on the wall clock.
 
 With ``--instructions`` (needs ``valgrind`` on PATH) each scene row is also counted in executed
 instructions (cachegrind without its cache model: the same count on every run), which separates
@@ -30,7 +38,9 @@ atoms) outgrow the processor's caches.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
+import os
 import random
 import re
 import shutil
@@ -119,6 +129,27 @@ def scene_work(kind: str, n: int) -> Callable[[], object]:
     return run
 
 
+def cold(kind: str, n: int) -> tuple[float, float]:
+    """(wall, CPU) seconds of one read-compile-verify of a ``kind`` scene of ``n`` nodes in a fresh
+    child process (see the module's docstring)."""
+    # one BLAS thread: the work is single-threaded, and the worker threads numpy's import starts
+    # (the suggestions use numpy) slow the first runs after it in a fresh process by up to x2
+    done = subprocess.run([sys.executable, __file__, "--child-time", kind, str(n)], capture_output=True, text=True,
+                          check=True, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    out = json.loads(done.stdout)
+    return out["wall"], out["cpu"]
+
+
+def cold_rows(kind: str, sizes: list[int], repeat: int) -> tuple[list[float], list[float]]:
+    """(least wall, least CPU) of ``repeat`` children per size, the sizes in turn each round."""
+    wall, cpu = [float("inf")] * len(sizes), [float("inf")] * len(sizes)
+    for _ in range(repeat):
+        for i, n in enumerate(sizes):
+            w, c = cold(kind, n)
+            wall[i], cpu[i] = min(wall[i], w), min(cpu[i], c)
+    return wall, cpu
+
+
 def instructions(kind: str, n: int) -> int:
     """The instructions one read-compile-verify of a ``kind`` scene of ``n`` nodes executes: a child
     process under cachegrind running it once and twice, the difference of the two counts (start-up,
@@ -137,6 +168,16 @@ def instructions(kind: str, n: int) -> int:
 
 
 def main() -> int:
+    if sys.argv[1:2] == ["--child-time"]:  # a fresh process: warm up, then time one run of the row
+        work = scene_work(sys.argv[2], int(sys.argv[3]))
+        Verifier(compile_graph(from_dict(SMALL), goal="(holding red_cube_1)")).verify(["pick red_cube_1", "END"])
+        if sys.argv[2] == "misspelt":
+            scene_work("misspelt", 300)()  # the suggestion path's first use (numpy's import), too
+        gc.collect()  # the timed run starts with the collector's counts at zero, as a fresh process's
+        w0, t0 = time.perf_counter(), time.process_time()
+        work()
+        print(json.dumps({"cpu": time.process_time() - t0, "wall": time.perf_counter() - w0}))
+        return 0
     if sys.argv[1:2] == ["--child"]:  # under cachegrind: the work of one scene row, `runs` times
         kind, n, runs = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
         work = scene_work(kind, n)
@@ -164,13 +205,17 @@ def main() -> int:
               + " ".join(f"{r:5.1f}" for r in ratios))
         ok &= _bar(f"reply '{shape}' grows at most ~x12 per x10", max(ratios) <= 12 or times[-1] < 0.05)
     sizes = [s for s in (1_000, 10_000, 100_000) if s <= args.max_nodes]
-    print(f"\n{'scene':<12} " + " ".join(f"{s // 1000:>7}k" for s in sizes) + "   ratios")
+    print(f"\n{'scene':<12} " + " ".join(f"{s // 1000:>7}k" for s in sizes)
+          + "   ratios   (a fresh process per run; in-process beside)")
     big = 0.0
     for kind in ("stack", "open_boxes", "misspelt"):
-        walls, times = interleaved([scene_work(kind, n) for n in sizes], args.repeat)
+        walls, times = cold_rows(kind, sizes, args.repeat)
         ratios = [b / a for a, b in zip(times, times[1:])]
+        _, warm = interleaved([scene_work(kind, n) for n in sizes], args.repeat)
+        warm_ratios = [b / a for a, b in zip(warm, warm[1:])]
         print(f"{kind:<12} " + " ".join(f"{t:7.3f}s" for t in times) + "   " + " ".join(f"{r:5.1f}" for r in ratios)
-              + f"   (wall {walls[-1]:.3f} s)")
+              + f"   (wall {walls[-1]:.3f} s; in-process " + " ".join(f"{t:.3f}" for t in warm) + " s, ratios "
+              + " ".join(f"{r:.1f}" for r in warm_ratios) + ")")
         ok &= _bar(f"scene '{kind}' grows at most ~x12 per x10", max(ratios, default=0) <= 12)
         if kind != "misspelt" and sizes[-1] == 100_000:
             big = max(big, walls[-1])

@@ -427,7 +427,6 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     contained: dict[str, str] = {}
     on_top: set[str] = set()
     home: dict[str, Atom] = {}  # object -> its ontop/inside atom
-    ontops: list[tuple[str, Edge]] = []  # (target, edge) of the ontop edges
     for e in graph.edges:
         rel = e.relation
         if rel not in SG_RELATIONS:
@@ -440,7 +439,6 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             contained[s] = t
         else:
             on_top.add(t)
-            ontops.append((t, e))
         atom = (rel, s, t)
         fluent.append(atom)
         home[s] = atom
@@ -448,8 +446,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     stacks_inside = "place-on" in domain.schemas and not any(a[0] == "uncontained"
                                                              for a in domain.schemas["place-on"].pre)
     if contained and not stacks_inside:
-        for t, e in ontops:
-            if t in contained:
+        for e in graph.edges:  # (a second pass, for scenes with things inside containers only)
+            if e.relation == "ontop" and (t := ids[e.target]) in contained:
                 raise CompileError(f"'{e}': {e.target} is inside {names[contained[t]]}; "
                                    f"the {domain.name} domain does not stack things inside containers",
                                    where=f"edge '{e}'")
@@ -459,7 +457,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             static.append(("succ", COUNTS[k - 1], COUNTS[k]))
             static.append(("positive", COUNTS[k]))
     # counted room: how many things stand on each counted support and are inside each counted container
-    rooms = ((counted, [t for t, _ in ontops] if counted else [], "level", "within", "stand on"),
+    rooms = ((counted, [ids[e.target] for e in graph.edges if e.relation == "ontop"] if counted else [],
+              "level", "within", "stand on"),
              (capped, list(contained.values()), "inner-level", "inner-within", "are inside"))
     for caps, holders, level, within, verb in rooms:
         if not caps:
