@@ -17,14 +17,16 @@ machine the wall clock of one run also holds whatever else ran.  Replies are tim
 process, the best of ``--repeat`` runs (at least five for inputs under 0.2 s).
 
 A scene row times each run in a fresh child process, as ``gsr-sym verify`` meets a scene: the
-child builds the scene's text, warms up on a three-node scene and a small refused one (the domain read, the caches
-filled: the constant costs left out), then reads, compiles and verifies the scene once; the row
-is the best of ``--repeat`` children per size, the sizes in turn round after round.  The bars
-are on these times.  The same work run over and over in this one process is printed beside
-them (``in-process``), for the record: there a 10k-node scene's hash tables (70k atoms, a few
-MiB) stay within the processor's L2 cache and its runs reuse the heap an earlier run left
-warm, while a 100k-node scene's (700k atoms) do not, so the 10k-to-100k ratio reads higher
-in-process (×13–15 here, with a 4 MiB L2) for the same work.  The 5 s bar is on the wall clock.
+child builds the scene's text, warms up on a three-node scene (and, for the misspelt row, a small
+refused one: the domain read, the caches filled, numpy imported; constant costs left out), then
+reads, compiles and verifies the scene once, with one BLAS thread (the worker threads numpy's
+import starts slow the first runs after it by up to x2); the row is the best of ``--repeat``
+children per size, the sizes in turn round after round.  Beside it, the same work run over and
+over in this one process (``in-process``), the sizes in turn (:func:`interleaved`).  The growth
+bar is on both.  The two differ by the heap a run meets: in one process a 10k-node scene reuses
+memory an earlier run left warm; in a fresh one every run takes new pages.  Either way a
+10k-node scene's hash tables (70k atoms) nearly fit the processor's L2 cache (4 MiB here) and a
+100k-node scene's (700k atoms: a 32 MB set) do not.  The 5 s bar is on the wall clock.
 
 With ``--instructions`` (needs ``valgrind`` on PATH) each scene row is also counted in executed
 instructions (cachegrind without its cache model: the same count on every run), which separates
@@ -216,7 +218,8 @@ def main() -> int:
         print(f"{kind:<12} " + " ".join(f"{t:7.3f}s" for t in times) + "   " + " ".join(f"{r:5.1f}" for r in ratios)
               + f"   (wall {walls[-1]:.3f} s; in-process " + " ".join(f"{t:.3f}" for t in warm) + " s, ratios "
               + " ".join(f"{r:.1f}" for r in warm_ratios) + ")")
-        ok &= _bar(f"scene '{kind}' grows at most ~x12 per x10", max(ratios, default=0) <= 12)
+        ok &= _bar(f"scene '{kind}' grows at most ~x12 per x10 (a fresh process per run)", max(ratios, default=0) <= 12)
+        ok &= _bar(f"scene '{kind}' grows at most ~x12 per x10 (in-process)", max(warm_ratios, default=0) <= 12)
         if kind != "misspelt" and sizes[-1] == 100_000:
             big = max(big, walls[-1])
     if sizes and sizes[-1] == 100_000:
