@@ -309,9 +309,10 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
         if name is not nid:
             same = False
         name_list.append(name)
-    ids = dict(zip(name_list, name_list)) if same else dict(zip([n.id for n in graph.nodes], name_list))
     if same:
+        ids = dict(zip(name_list, name_list))
         return ids, ids, name_list, True
+    ids = dict(zip([n.id for n in graph.nodes], name_list))
     names = dict(zip(name_list, ids))
     if len(names) < len(ids):  # two ids, one name: find the first pair, in node order
         taken: dict[str, str] = {}

@@ -286,10 +286,10 @@ def _listing(problems: list[str], limit: int = _LISTED) -> str:
 
 
 def consistency_problems(index: Mapping[str, Node], edges: Sequence[Edge], holding: str | None,
-                         first: Mapping[str, Edge] | None = None, further: Iterable[str] = ()) -> list[str]:
-    """Physical-consistency problems of canonical ``edges`` (empty when consistent).  When the
-    caller has them (:func:`scene_graph`), ``first`` maps each object to its first ontop/inside
-    edge and ``further`` lists the objects with another."""
+                         support: Mapping[str, Edge], further: Iterable[str]) -> list[str]:
+    """Physical-consistency problems of canonical ``edges`` (empty when consistent); ``support``
+    maps each object to its first ontop/inside edge and ``further`` lists the objects with another
+    (both as :func:`scene_graph` gathers them)."""
     problems: list[str] = []
     owners: dict[str, list[str]] = {}
     for n in index.values():
@@ -308,20 +308,7 @@ def consistency_problems(index: Mapping[str, Node], edges: Sequence[Edge], holdi
     for p, own in owners.items():
         if len(own) > 1:
             problems.append(f"node '{shown(p)}': is a part of {len(own)} objects ({shown(', '.join(own))})")
-    multi: set[str] = set()  # the objects with more than one ontop/inside edge
-    if first is None:
-        found: dict[str, Edge] = {}
-        for e in edges:
-            rel = e.relation
-            if rel == "ontop" or rel == "inside":
-                if e.source in found:
-                    multi.add(e.source)
-                else:
-                    found[e.source] = e
-        first = found
-    else:
-        multi = set(further)
-    support = first  # each object -> its first ontop/inside edge
+    multi = set(further)  # the objects with more than one ontop/inside edge
     more: dict[str, list[Edge]] = {}  # all their ontop/inside edges (a second pass, only if any)
     if multi:
         for e in edges:
@@ -343,7 +330,7 @@ def consistency_problems(index: Mapping[str, Node], edges: Sequence[Edge], holdi
             e = _first_location(edges, holding)
             problems.append(f"robot: holds '{shown(holding)}', which is also {e.relation} {shown(e.target)}")
     # cycles: each object has one support (and each part one owner), so one walk per chain finds them all
-    for cycle in _cycles(support):
+    for cycle in _cycles(support, edges=True):
         problems.append("ontop/inside cycle: " + _chain(cycle))
     owner = {p: own[0] for p, own in owners.items() if p in index}
     for cycle in _cycles(owner):
@@ -365,13 +352,12 @@ def _chain(cycle: list[str]) -> str:
     return shown(text, 400)
 
 
-def _cycles(parent: Mapping[str, str] | Mapping[str, Edge]) -> list[list[str]]:
-    """The cycles of a functional graph (every node has at most one parent: a node id, or an edge
-    whose target is the parent), in linear time."""
+def _cycles(parent: Mapping[str, str] | Mapping[str, Edge], *, edges: bool = False) -> list[list[str]]:
+    """The cycles of a functional graph (every node has at most one parent: a node id, or with
+    ``edges`` an edge whose target is the parent), in linear time."""
     walk_of: dict[str, int] = {}  # node -> the walk that reached it first
     out: list[list[str]] = []
     get_walk, get_parent = walk_of.get, parent.get
-    edges = bool(parent) and isinstance(next(iter(parent.values())), Edge)
     for walk, (start, up) in enumerate(parent.items()):
         if start in walk_of:
             continue
