@@ -33,6 +33,7 @@ import itertools
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
+from gsr_sym._views import LARGE, IdMap, NameMap
 from gsr_sym.errors import CompileError, GoalError, shown
 from gsr_sym.pddl.domain import Atom, Domain
 from gsr_sym.pddl.formula import Formula, Ground, ground, is_conjunctive, parse_formula, to_pddl
@@ -85,15 +86,15 @@ class Problem:
     name: str
     bundle: DomainBundle
     graph: SceneGraph
-    objects: dict[str, str]
+    objects: Mapping[str, str]
     init: frozenset[Atom]
     static: frozenset[Atom]
-    names: dict[str, str]
-    ids: dict[str, str]
+    names: Mapping[str, str]
+    ids: Mapping[str, str]
     goal_formula: Formula | None = None
     goal: Ground | None = None
     instruction: str | None = None
-    _home: dict[str, Atom | None] = field(default_factory=dict, repr=False)
+    _home: Mapping[str, Atom] = field(default_factory=dict, repr=False)
     _indexed: Indexed | None = field(default=None, repr=False)
 
     @property
@@ -292,38 +293,42 @@ def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None
 
 
 def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
-                ) -> tuple[dict[str, str], dict[str, str], list[str], bool]:
-    """(id -> PDDL name, PDDL name -> id, the PDDL names in node order, whether every id is its own
-    name).  When every id is, the two maps are one dict (each the identity)."""
+                ) -> tuple[list[str], dict[str, str], dict[str, str]]:
+    """(the PDDL names in node order, id -> name for the ids that are not their own name, and
+    back).  An id is its own name unless it is not lower case or clashes with the domain's words
+    (``table`` -> ``table_obj``).
+
+    Raises:
+        CompileError: two ids are one name (the first such pair in node order)."""
     reserved = set(domain.types) | set(domain.predicates) | set(domain.schemas) | set(domain.constants)
     reserved |= _KEYWORDS | set(colors)
     if "level" in domain.predicates:  # the count objects of counted room (household)
         reserved |= set(COUNTS)
     name_list: list[str] = []
-    same = True
+    renamed: dict[str, str] = {}
     for n in graph.nodes:
         nid = n.id
         name = nid if nid.islower() else nid.lower()  # the id itself when already lower case
         if name in reserved:
             name += "_obj"
         if name is not nid:
-            same = False
+            renamed[nid] = name
         name_list.append(name)
-    if same:
-        ids = dict(zip(name_list, name_list))
-        return ids, ids, name_list, True
-    ids = dict(zip([n.id for n in graph.nodes], name_list))
-    names = dict(zip(name_list, ids))
-    if len(names) < len(ids):  # two ids, one name: find the first pair, in node order
+    back = {name: nid for nid, name in renamed.items()}
+    index = graph._index
+    # two ids are one name only where a renamed id's name is another's: a renamed id's, or an id
+    # that is its own name
+    if len(back) < len(renamed) or any(name in index and name not in renamed for name in back):
         taken: dict[str, str] = {}
-        for nid, name in zip(ids, name_list):
+        for n, name in zip(graph.nodes, name_list):
+            nid = n.id
             if name in taken:
                 why = "PDDL ignores case" if taken[name].lower() == nid.lower() else \
                     "a name that clashes with the domain gets the suffix _obj"
                 raise CompileError(f"ids '{taken[name]}' and '{nid}' are the same PDDL name '{name}' "
                                    f"({why}); rename one", where=f"node '{nid}'")
             taken[name] = nid
-    return ids, names, name_list, False
+    return name_list, renamed, back
 
 
 #: the predicates _compile puts in its `static` set, and those of its `fluent` set other than the
@@ -405,9 +410,14 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         color_list.append(c.lower())
     # every palette colour is an object, so a goal may name a colour no node has
     colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
-    ids, names, name_list, same = _pddl_names(graph, domain, colors)
-    objects = dict(zip(name_list, [c.type for c in cat_list]))
-    objects.update({c: "color" for c in colors})
+    name_list, renamed, back = _pddl_names(graph, domain, colors)
+    # id <-> PDDL name and PDDL name -> type: dicts, or for a large scene maps over the lists in
+    # node order (no dict of an entry per node is built; see gsr_sym._views)
+    index, id_list = graph._index, [n.id for n in nodes]
+    large = len(nodes) >= LARGE
+    ids: Mapping[str, str] = IdMap(index, name_list) if large else dict(zip(id_list, name_list))
+    names: Mapping[str, str] = NameMap(index, renamed, back, id_list) if large else dict(zip(name_list, id_list))
+    extra = {c: "color" for c in colors}  # the objects that are no node's
     # supports with counted room (household: an item support of capacity N > 1, furniture with a
     # capacity): count objects count0 … countN
     counted = {ids[n.id]: c.capacity for n in graph.nodes
@@ -419,30 +429,39 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         if "inner-level" in domain.predicates else {}
     top = max((*counted.values(), *capped.values()), default=0)
     if top:
-        objects.update({c: "count" for c in COUNTS[:top + 1]})
+        extra.update({c: "count" for c in COUNTS[:top + 1]})
+    types = [c.type for c in cat_list]
+    objects: Mapping[str, str] = NameMap(index, renamed, back, types, extra) if large \
+        else {**dict(zip(name_list, types)), **extra}
 
     # lists, made sets once at the end (every atom hashed once, not into a set per kind and again
     # into their union)
     static: list[Atom] = []
     fluent: list[Atom] = []
-    contained: dict[str, str] = {}
-    on_top: set[str] = set()
-    home: dict[str, Atom] = {}  # object -> its ontop/inside atom
-    for e in graph.edges:
-        rel = e.relation
-        if rel not in SG_RELATIONS:
+    # each node's place, by position: the graph's first ontop/inside edge of each node and its
+    # target's position, read side by side with the names (no id hashed again)
+    support, up = graph._located()
+    contained: dict[str, str] = {}  # name -> the container it is inside
+    inside_at = bytearray(len(nodes))  # 1 where the node is inside something
+    covered = bytearray(len(nodes))  # 1 where something stands on the node
+    home_list: list[Atom | None] = [None] * len(nodes)  # each node's ontop/inside atom
+    for i, e in enumerate(support):
+        if e is None:
             continue
-        s, t = (e.source, e.target) if same else (ids[e.source], ids[e.target])
-        if rel == "inside":
-            if not cats[e.target].container:
-                raise CompileError(f"'{e.source} inside {e.target}': {e.target} is a {cats[e.target].name},"
+        j = up[i]
+        s, t = name_list[i], name_list[j]
+        if e.relation == "inside":
+            if not cat_list[j].container:
+                raise CompileError(f"'{e.source} inside {e.target}': {e.target} is a {cat_list[j].name},"
                                    " which cannot hold things inside", where=f"edge '{e}'")
             contained[s] = t
+            inside_at[i] = 1
         else:
-            on_top.add(t)
-        atom = (rel, s, t)
+            covered[j] = 1
+        atom = home_list[i] = (e.relation, s, t)
         fluent.append(atom)
-        home[s] = atom
+    home: Mapping[str, Atom] = NameMap(index, renamed, back, home_list) if large else \
+        {x: a for x, a in zip(name_list, home_list) if a is not None}
     # a domain whose place-on needs (uncontained s) keeps stacks out of containers (gsr; household uses bears)
     stacks_inside = "place-on" in domain.schemas and not any(a[0] == "uncontained"
                                                              for a in domain.schemas["place-on"].pre)
@@ -493,7 +512,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     inner = "inner-uncounted" in domain.predicates
     fixed_states: set[Atom] = set()  # full/empty/folded/unfolded: fluent words no action changes
     static_add, fluent_add = static.append, fluent.append
-    for n, x, cat, color in zip(nodes, name_list, cat_list, color_list):
+    for n, x, cat, color, inn, cov in zip(nodes, name_list, cat_list, color_list, inside_at, covered):
         flags = statics_of.get(cat.name)
         if flags is None:
             flags = statics_of[cat.name] = tuple(
@@ -507,9 +526,9 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             static_add(("inner-uncounted", x))
         if apart:
             fluent_add(("apart", x))
-        if x not in contained:
+        if not inn:
             fluent_add(("uncontained", x))
-        if x != held and (x not in on_top or cat.kind == "furniture"):
+        if x != held and (not cov or cat.kind == "furniture"):
             fluent_add(("clear", x))
         states = n.states
         if states:
@@ -568,7 +587,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             anchor, side = n.attributes.get("anchor"), n.attributes.get("side")
             if anchor is None or cats[n.id].name != "region":
                 continue
-            if not isinstance(anchor, str) or anchor not in ids:
+            if not isinstance(anchor, str) or anchor not in index:
                 raise CompileError(f"anchor '{shown(str(anchor))}' is not a node", where=f"node '{n.id}'")
             if side not in REGION_SIDES:
                 raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "

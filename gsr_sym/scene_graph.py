@@ -96,20 +96,42 @@ class SceneGraph:
     edges: tuple[Edge, ...]
     holding: str | None = None
     meta: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
-    _index: dict[str, Node] = field(default_factory=dict, repr=False, compare=False)
+    #: id -> position in ``nodes``
+    _index: dict[str, int] = field(default_factory=dict, repr=False, compare=False)
+    #: per node position: its first ontop/inside edge and the position of that edge's target (-1:
+    #: none); made by :func:`scene_graph` as it checks the edges, else on first use (:meth:`_located`)
+    _support: list[Edge | None] | None = field(default=None, repr=False, compare=False)
+    _up: list[int] | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_index", {n.id: n for n in self.nodes})
+        object.__setattr__(self, "_index", {n.id: i for i, n in enumerate(self.nodes)})
 
     # -- access -------------------------------------------------------------
     def node(self, node_id: str) -> Node:
         try:
-            return self._index[node_id]
+            return self.nodes[self._index[node_id]]
         except KeyError:
             raise SceneGraphError(f"no node '{node_id}'{did_you_mean(node_id, self._index)}") from None
 
     def __contains__(self, node_id: object) -> bool:
         return node_id in self._index
+
+    def _located(self) -> tuple[list[Edge | None], list[int]]:
+        """Per node position: its first ontop/inside edge, and that edge's target's position (-1:
+        none).  Lists in node order, so that the compiler reads a node's place without hashing its
+        id again."""
+        if self._support is None or self._up is None:
+            support: list[Edge | None] = [None] * len(self.nodes)
+            up = [-1] * len(self.nodes)
+            get = self._index.get
+            for e in self.edges:
+                if e.relation == "ontop" or e.relation == "inside":
+                    s, t = get(e.source), get(e.target)
+                    if s is not None and t is not None and support[s] is None:
+                        support[s], up[s] = e, t
+            object.__setattr__(self, "_support", support)
+            object.__setattr__(self, "_up", up)
+        return self._support, self._up  # type: ignore[return-value]
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -124,10 +146,8 @@ class SceneGraph:
 
     def support_of(self, node_id: str) -> Edge | None:
         """The ontop or inside edge locating ``node_id``, if any."""
-        for e in self.edges:
-            if e.source == node_id and e.relation in ("ontop", "inside"):
-                return e
-        return None
+        i = self._index.get(node_id)
+        return None if i is None else self._located()[0][i]
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SceneGraph):
@@ -207,7 +227,7 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
     """
     nodes = tuple(nodes)
     problems: list[str] = []
-    index: dict[str, Node] = {n.id: n for n in nodes}  # the last node of an id, as before
+    index: dict[str, int] = {n.id: i for i, n in enumerate(nodes)}  # the last node of an id, as before
     if len(index) < len(nodes):  # an id used twice: name each repeat, in order
         once: set[str] = set()
         for n in nodes:
@@ -215,14 +235,16 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
                 problems.append(f"node '{shown(n.id)}': id used twice")
             once.add(n.id)
     # Each edge once, in its canonical direction and first-seen order.  An object's first
-    # ontop/inside edge is kept in `support` (source -> edge), which the consistency checks read
-    # too; a repeat of it is dropped there, and only the rest (beside edges, an object's further
-    # locations) go through a set of (source, relation, target) keys.
+    # ontop/inside edge is kept in `support` (by the object's position in `nodes`, with its
+    # target's position in `up`), which the consistency checks read too; a repeat of it is dropped
+    # there, and only the rest (beside edges, an object's further locations, edges naming no node)
+    # go through a set of (source, relation, target) keys.
     canonical: list[Edge] = []
-    support: dict[str, Edge] = {}
+    support: list[Edge | None] = [None] * len(nodes)
+    up = [-1] * len(nodes)
     seen: set[tuple[str, str, str]] = set()
     further: list[str] = []  # the objects with a second location (an error, listed below)
-    keep, first = canonical.append, support.setdefault
+    keep, get = canonical.append, index.get
     for e in edges:
         rel = e.relation
         if rel not in RELATIONS:
@@ -230,17 +252,23 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
                             f"{_hint(problems, rel, RELATIONS)}")
             continue
         src, tgt = e.source, e.target
-        if src not in index:
+        at, to = get(src), get(tgt)
+        if at is None:
             problems.append(f"edge '{_e(e)}': no node '{shown(src)}'{_hint(problems, src, index)}")
-        if tgt not in index:
+        if to is None:
             problems.append(f"edge '{_e(e)}': no node '{shown(tgt)}'{_hint(problems, tgt, index)}")
         if src == tgt:
             problems.append(f"edge '{_e(e)}': relates a node to itself")
-        # an edge already in its canonical direction is kept, not rebuilt
-        c = e if rel == "ontop" or rel == "inside" else canonical_edge(src, rel, tgt)
-        if c.relation != "beside":
-            had = first(c.source, c)
-            if had is c:
+        if rel == "ontop" or rel == "inside":
+            c = e  # already in its canonical direction: kept, not rebuilt
+        else:
+            c = canonical_edge(src, rel, tgt)
+            if rel != "beside":  # under/contains: the target is the object located
+                at, to = to, at
+        if c.relation != "beside" and at is not None and to is not None:
+            had = support[at]
+            if had is None:
+                support[at], up[at] = c, to
                 keep(c)
                 continue
             if had.relation == c.relation and had.target == c.target:
@@ -250,17 +278,18 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
         if key not in seen:
             seen.add(key)
             keep(c)
-    problems += consistency_problems(index, canonical, holding, support, further)
+    problems += consistency_problems(nodes, index, canonical, holding, support, up, further)
     if problems:
         raise SceneGraphError(_listing(problems))
-    return _graph(tuple(canonical), nodes, holding, MappingProxyType(dict(meta or {})), index)
+    return _graph(tuple(canonical), nodes, holding, MappingProxyType(dict(meta or {})), index, support, up)
 
 
 def _graph(edges: tuple[Edge, ...], nodes: tuple[Node, ...], holding: str | None, meta: Mapping[str, Any],
-           index: dict[str, Node]) -> SceneGraph:
-    """A checked graph with the id index :func:`scene_graph` built (not built again)."""
+           index: dict[str, int], support: list[Edge | None], up: list[int]) -> SceneGraph:
+    """A checked graph with the index and locations :func:`scene_graph` made (not made again)."""
     g = object.__new__(SceneGraph)
-    for name, value in (("nodes", nodes), ("edges", edges), ("holding", holding), ("meta", meta), ("_index", index)):
+    for name, value in (("nodes", nodes), ("edges", edges), ("holding", holding), ("meta", meta), ("_index", index),
+                        ("_support", support), ("_up", up)):
         object.__setattr__(g, name, value)
     return g
 
@@ -285,14 +314,16 @@ def _listing(problems: list[str], limit: int = _LISTED) -> str:
     return f"{len(problems)} problems in the scene graph:\n  " + "\n  ".join(head) + more
 
 
-def consistency_problems(index: Mapping[str, Node], edges: Sequence[Edge], holding: str | None,
-                         support: Mapping[str, Edge], further: Iterable[str]) -> list[str]:
-    """Physical-consistency problems of canonical ``edges`` (empty when consistent); ``support``
-    maps each object to its first ontop/inside edge and ``further`` lists the objects with another
-    (both as :func:`scene_graph` gathers them)."""
+def consistency_problems(nodes: Sequence[Node], index: Mapping[str, int], edges: Sequence[Edge],
+                         holding: str | None, support: Sequence[Edge | None], up: Sequence[int],
+                         further: Iterable[str]) -> list[str]:
+    """Physical-consistency problems of canonical ``edges`` (empty when consistent).  ``index``
+    maps each id to its node's position; ``support`` and ``up`` give, per position, the node's
+    first ontop/inside edge and its target's position (-1: none); ``further`` lists the objects
+    with another (all as :func:`scene_graph` gathers them)."""
     problems: list[str] = []
     owners: dict[str, list[str]] = {}
-    for n in index.values():
+    for n in (nodes if len(index) == len(nodes) else [nodes[i] for i in index.values()]):
         if n.states:
             for s in sorted(n.states):
                 if s not in STATES:
@@ -324,24 +355,23 @@ def consistency_problems(index: Mapping[str, Node], edges: Sequence[Edge], holdi
         if inside and ontop:
             problems.append(f"node '{shown(obj)}': both inside {shown(inside[0])} and on top of {shown(ontop[0])}")
     if holding is not None:
-        if holding not in index:
+        h = index.get(holding)
+        if h is None:
             problems.append(f"robot: holds '{shown(holding)}', which is not a node{_hint(problems, holding, index)}")
-        elif holding in support:
-            e = _first_location(edges, holding)
+        elif (e := support[h]) is not None:
             problems.append(f"robot: holds '{shown(holding)}', which is also {e.relation} {shown(e.target)}")
     # cycles: each object has one support (and each part one owner), so one walk per chain finds them all
-    for cycle in _cycles(support, edges=True):
-        problems.append("ontop/inside cycle: " + _chain(cycle))
+    for cycle in _cycles(up):
+        problems.append("ontop/inside cycle: " + _chain([nodes[i].id for i in cycle]))
     owner = {p: own[0] for p, own in owners.items() if p in index}
-    for cycle in _cycles(owner):
-        if len(cycle) > 1:  # a node that is its own part is reported above
-            problems.append("parts cycle: " + _chain(cycle[::-1]) + " (each has the next as a part)")
+    if owner:
+        pos = {p: i for i, p in enumerate(owner)}
+        names = list(owner)
+        for cycle in _cycles([pos.get(owner[p], -1) for p in names]):
+            if len(cycle) > 1:  # a node that is its own part is reported above
+                problems.append("parts cycle: " + _chain([names[i] for i in cycle][::-1]) +
+                                " (each has the next as a part)")
     return problems
-
-
-def _first_location(edges: tuple[Edge, ...], obj: str) -> Edge:
-    """``obj``'s first ontop/inside edge (for a message: a scan, on the error path only)."""
-    return next(e for e in edges if e.source == obj and e.relation in ("ontop", "inside"))
 
 
 def _chain(cycle: list[str]) -> str:
@@ -352,30 +382,29 @@ def _chain(cycle: list[str]) -> str:
     return shown(text, 400)
 
 
-def _cycles(parent: Mapping[str, str] | Mapping[str, Edge], *, edges: bool = False) -> list[list[str]]:
-    """The cycles of a functional graph (every node has at most one parent: a node id, or with
-    ``edges`` an edge whose target is the parent), in linear time."""
-    walk_of: dict[str, int] = {}  # node -> the walk that reached it first
-    out: list[list[str]] = []
-    get_walk, get_parent = walk_of.get, parent.get
-    for walk, (start, up) in enumerate(parent.items()):
-        if start in walk_of:
+def _cycles(up: Sequence[int]) -> list[list[int]]:
+    """The cycles of a functional graph on positions 0 … n-1 (``up[i]`` is i's one parent, -1 for
+    none), each as its positions in walk order, in linear time and without hashing."""
+    walk_of = [0] * len(up)  # position -> the walk that reached it first (walks count from 1)
+    out: list[list[int]] = []
+    for start in range(len(up)):
+        if walk_of[start] or up[start] < 0:
             continue
-        walk_of[start] = walk
-        path: list[str] = [start]
-        cur = up.target if edges else up  # type: ignore[union-attr]
+        walk = walk_of[start] = start + 1
+        path = [start]
+        cur = up[start]
         while True:
-            w = get_walk(cur)
-            if w is not None:
+            w = walk_of[cur]
+            if w:
                 if w == walk:  # this walk came back to itself: a cycle
                     out.append(path[path.index(cur):])
                 break
-            nxt = get_parent(cur)
-            if nxt is None:  # a root (nothing under it)
+            nxt = up[cur]
+            if nxt < 0:  # a root (nothing under it)
                 break
             walk_of[cur] = walk
             path.append(cur)
-            cur = nxt.target if edges else nxt  # type: ignore[union-attr,assignment]
+            cur = nxt
     return out
 
 

@@ -954,7 +954,9 @@ class Verifier:
         init_prog = self.score(state)[0]
         seen = _Seen(start)
         seen_new = seen.new
-        where = _Where(w0.held, dict(w0.loc) if len(w0.loc) <= LAYER_AT else _Layered(w0.loc))
+        # a copy of a small index; over a large one (or the compiler's map over a large scene) a layer
+        where = _Where(w0.held, dict(w0.loc) if type(w0.loc) is dict and len(w0.loc) <= LAYER_AT
+                       else _Layered(w0.loc))
         steps: list[StepReport] = []
         halted: ErrorKind | None = None
         ended = False

@@ -185,17 +185,17 @@ def test_a_pool_keeps_its_suggester():
     assert closest("red_cub_3", pools[3]) == "red_cube_3"
 
 
-@given(st.dictionaries(st.integers(0, 30), st.integers(0, 30), max_size=30))
+@given(st.lists(st.integers(-1, 30), max_size=31))
 @settings(max_examples=300, deadline=None)
-def test_the_cycle_walk_finds_what_networkx_finds(edges):
-    """The cycles of a functional graph (each node one parent), found by one walk per chain, are
-    networkx's simple cycles of it."""
+def test_the_cycle_walk_finds_what_networkx_finds(up):
+    """The cycles of a functional graph on positions (each node one parent, -1 for none), found by
+    one walk per chain, are networkx's simple cycles of it."""
     import networkx as nx
 
     from gsr_sym.scene_graph import _cycles
 
-    parent = {f"n{a}": f"n{b}" for a, b in edges.items()}
-    got = _cycles(parent)
+    parent = {a: b for a, b in enumerate(up) if 0 <= b < len(up)}
+    got = _cycles([parent.get(a, -1) for a in range(len(up))])
     want = list(nx.simple_cycles(nx.DiGraph(list(parent.items()))))
     assert sorted(sorted(c) for c in got) == sorted(sorted(c) for c in want)
     for c in got:  # each in walk order: every node's parent is the next

@@ -410,26 +410,79 @@ def test_edges_are_kept_once_in_first_seen_order_and_extra_locations_named(d, da
     assert g.node(ids[0]).id == ids[0] and set(g.ids) == set(ids)
 
 
-def test_compile_reads_categories_and_names_alike_with_and_without_renamed_ids():
-    """compile shares one identity map when every id is its PDDL name, and looks a category up by
-    id only where it is asked (inside edges' targets, parts, the held object): both paths give
-    the same atoms, and their errors name the node at fault."""
+@pytest.mark.parametrize("large", [False, True])
+def test_compile_reads_categories_and_names_alike_with_and_without_renamed_ids(monkeypatch, large):
+    """compile maps ids and PDDL names with dicts, or for a large scene (forced here) with maps over
+    its per-node lists; it looks a category up by id only where it is asked (inside edges'
+    targets, parts, the held object).  Every path gives the same atoms and maps, and its errors
+    name the node at fault."""
+    import gsr_sym.compile as compile_module
+
+    monkeypatch.setattr(compile_module, "LARGE", 0 if large else 10**9)
     nodes = [{"id": "table_1", "category": "table"}, {"id": "red_box", "category": "box", "states": ["open"]},
              {"id": "cube_1", "category": "cube"}, {"id": "cube_2", "category": "cube"},
              {"id": "cabinet_1", "category": "cabinet", "parts": ["cabinet_1_drawer_top", "cabinet_1_drawer_bottom"]},
              {"id": "cabinet_1_drawer_top", "category": "drawer"}, {"id": "cabinet_1_drawer_bottom", "category": "drawer"}]
     edges = [["red_box", "ontop", "table_1"], ["cube_1", "inside", "red_box"], ["cabinet_1", "ontop", "table_1"]]
     same = compile_graph(from_dict({"nodes": nodes, "edges": edges, "robot": {"holding": "cube_2"}}))
-    assert same.ids is same.names and same.ids["cube_1"] == "cube_1"
-    upper = [dict(n, id=n["id"].replace("cube_1", "Cube_1")) for n in nodes]
+    assert isinstance(same.ids, dict) is not large
+    assert dict(same.ids) == dict(same.names) == {n["id"]: n["id"] for n in nodes}
+    upper = [dict(n, id=n["id"].replace("cube_1", "Cube_1")) for n in nodes] + [{"id": "table", "category": "table"}]
     renamed = compile_graph(from_dict({"nodes": upper, "robot": {"holding": "cube_2"},
                                        "edges": [[e[0].replace("cube_1", "Cube_1"), e[1], e[2]] for e in edges]}))
-    assert renamed.ids is not renamed.names and renamed.names["cube_1"] == "Cube_1"
-    assert renamed.init == same.init and renamed.static == same.static
+    assert renamed.names["cube_1"] == "Cube_1" and renamed.ids["Cube_1"] == "cube_1"
+    assert renamed.ids["table"] == "table_obj" and renamed.names["table_obj"] == "table"
+    assert "table" not in renamed.names and "cube_1" not in renamed.ids and "Cube_1" not in renamed.names
+    assert list(renamed.names) == [renamed.ids[n["id"]] for n in upper] and len(renamed.names) == len(upper)
+    assert list(renamed.ids.items()) == [(n["id"], renamed.ids[n["id"]]) for n in upper]
+    assert renamed.objects["cube_1"] == "cube" and renamed.objects["table_obj"] == "table"
+    assert renamed.objects["red"] == "color" and "table" not in renamed.objects
+    assert dict(renamed._home) == {a[1]: a for a in renamed.init if a[0] in ("ontop", "inside")}
+    assert {a for a in renamed.init if "table_obj" not in a} == same.init
     assert ("inside", "cube_1", "red_box") in same.init and ("holding", "cube_2") in same.init
     assert ("guard", "cabinet_1_drawer_top", "cabinet_1_drawer_bottom") in same.static
     with pytest.raises(CompileError, match="cube_2 is a cube, which cannot hold things inside"):
         compile_graph(from_dict({"nodes": nodes, "edges": [["red_box", "ontop", "table_1"], ["cube_1", "inside", "cube_2"]]}))
+    with pytest.raises(CompileError, match="ids 'cube_2' and 'Cube_2' are the same PDDL name 'cube_2'"):
+        compile_graph(from_dict({"nodes": nodes + [{"id": "Cube_2", "category": "cube"}], "edges": []}))
+    with pytest.raises(CompileError, match="ids 'table' and 'table_obj' are the same PDDL name 'table_obj'"):
+        compile_graph(from_dict({"nodes": nodes + [{"id": "table", "category": "table"},
+                                                   {"id": "table_obj", "category": "table"}], "edges": []}))
     with pytest.raises(CompileError, match="holds table_1, a table that cannot be moved") as info:
         compile_graph(from_dict({"nodes": nodes, "edges": edges[:2], "robot": {"holding": "table_1"}}))
     assert info.value.where == "robot"
+
+
+@given(scene_dicts(), st.integers(0, 2**16), st.sampled_from(["gsr", "household"]))
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_a_large_scene_compiles_and_verifies_as_a_small_one(data, seed, domain):
+    """The maps compile makes for a large scene (forced here) over the graph's per-node lists
+    hold what the dicts of a small one hold (ids, names, objects, locations), and a random plan
+    verifies to the same report on either; a map pickles as the dict it stands for."""
+    import pickle
+
+    import gsr_sym.compile as compile_module
+    from gsr_sym.random_scenes import random_plan
+
+    g = from_dict(data)
+    try:
+        small = compile_graph(g, domain)
+    except CompileError:
+        return  # a scene the household domain refuses (a size that does not fit): checked elsewhere
+    old = compile_module.LARGE
+    compile_module.LARGE = 0
+    try:
+        large = compile_graph(from_dict(data), domain)
+    finally:
+        compile_module.LARGE = old
+    assert not isinstance(large.ids, dict) and isinstance(small.ids, dict)
+    for field in ("ids", "names", "objects", "_home"):
+        a, b = getattr(small, field), getattr(large, field)
+        assert list(a.items()) == list(b.items()) and len(a) == len(b), field
+        assert pickle.loads(pickle.dumps(b)) == a
+        for key in [*a, *small.ids, "nothing_here", *(k.upper() for k in a)]:
+            assert (key in a) == (key in b) and a.get(key) == b.get(key), (field, key)
+    assert large.init == small.init and large.static == small.static
+    plan = random_plan(small, seed, 6)
+    ra, rb = Verifier(small).verify(plan), Verifier(large).verify(plan)
+    assert ra.to_dict() == rb.to_dict()
