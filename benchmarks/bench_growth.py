@@ -25,7 +25,7 @@ children per size, the sizes in turn round after round.  Beside it, the same wor
 over in this one process (``in-process``), the sizes in turn (:func:`interleaved`).  The growth
 bar is on both.  The two differ by the heap a run meets: in one process a 10k-node scene reuses
 memory an earlier run left warm; in a fresh one every run takes new pages.  Either way a
-10k-node scene's hash tables (70k atoms) nearly fit the processor's L2 cache (4 MiB here) and a
+10k-node scene's hash tables (70k atoms) nearly fit a core's L2 cache (2 MiB here) and a
 100k-node scene's (700k atoms: a 32 MB set) do not.  The 5 s bar is on the wall clock.
 
 With ``--instructions`` (needs ``valgrind`` on PATH) each scene row is also counted in executed

@@ -293,9 +293,9 @@ def _rename_text(text: str, ids: Mapping[str, str], domain: Domain | None = None
 
 
 def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
-                ) -> tuple[list[str], dict[str, str], dict[str, str]]:
-    """(the PDDL names in node order, id -> name for the ids that are not their own name, and
-    back).  An id is its own name unless it is not lower case or clashes with the domain's words
+                ) -> tuple[list[str], list[str], dict[str, str], dict[str, str]]:
+    """(the ids and the PDDL names in node order, id -> name for the ids that are not their own
+    name, and back).  An id is its own name unless it is not lower case or clashes with the domain's words
     (``table`` -> ``table_obj``).
 
     Raises:
@@ -304,10 +304,12 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
     reserved |= _KEYWORDS | set(colors)
     if "level" in domain.predicates:  # the count objects of counted room (household)
         reserved |= set(COUNTS)
+    id_list: list[str] = []
     name_list: list[str] = []
     renamed: dict[str, str] = {}
     for n in graph.nodes:
         nid = n.id
+        id_list.append(nid)
         name = nid if nid.islower() else nid.lower()  # the id itself when already lower case
         if name in reserved:
             name += "_obj"
@@ -328,7 +330,7 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
                 raise CompileError(f"ids '{taken[name]}' and '{nid}' are the same PDDL name '{name}' "
                                    f"({why}); rename one", where=f"node '{nid}'")
             taken[name] = nid
-    return name_list, renamed, back
+    return id_list, name_list, renamed, back
 
 
 #: the predicates _compile puts in its `static` set, and those of its `fluent` set other than the
@@ -410,10 +412,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         color_list.append(c.lower())
     # every palette colour is an object, so a goal may name a colour no node has
     colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
-    name_list, renamed, back = _pddl_names(graph, domain, colors)
+    id_list, name_list, renamed, back = _pddl_names(graph, domain, colors)
     # id <-> PDDL name and PDDL name -> type: dicts, or for a large scene maps over the lists in
     # node order (no dict of an entry per node is built; see gsr_sym._views)
-    index, id_list = graph._index, [n.id for n in nodes]
+    index = graph._index
     large = len(nodes) >= LARGE
     ids: Mapping[str, str] = IdMap(index, name_list) if large else dict(zip(id_list, name_list))
     names: Mapping[str, str] = NameMap(index, renamed, back, id_list) if large else dict(zip(name_list, id_list))
@@ -503,7 +505,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     else:
         fluent.append(("handempty",))
     guard: dict[str, str] = {}  # a drawer -> the drawer above it (every other openable guards itself)
-    openables: list[str] = []
+    drawers_seen: list[str] = []  # openable drawers: guarded by the drawer above, known once all parts are
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
     flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
@@ -545,7 +547,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                     fluent.append((STATE_PREDICATES[word], x))
                     fixed_states.add((STATE_PREDICATES[word], x))
         if cat.openable:
-            openables.append(x)
+            if cat.kind == "drawer":
+                drawers_seen.append(x)
+            else:
+                static_add(("guard", x, x))
             fluent_add(("opened", x) if "open" in states else ("closed", x))
         elif cat.lidless:
             fluent.append(("opened", x))
@@ -593,7 +598,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "
                                    f"{', '.join(REGION_SIDES)}", where=f"node '{n.id}'")
             static.append(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
-    for x in openables:
+    for x in drawers_seen:
         if x not in guard:
             static_add(("guard", x, x))
     try:
