@@ -161,7 +161,9 @@ def instructions(kind: str, n: int) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             done = subprocess.run(["valgrind", "--tool=cachegrind", "--cache-sim=no", f"--cachegrind-out-file={tmp}/cg",
                                    sys.executable, __file__, "--child", kind, str(n), str(runs)],
-                                  capture_output=True, text=True, check=True)
+                                  capture_output=True, text=True, check=True,
+                                  # one string hash seed: set orders (and so the suggestions' search) alike
+                                  env={**os.environ, "PYTHONHASHSEED": "0", "OPENBLAS_NUM_THREADS": "1"})
         m = re.search(r"I\s+refs:\s+([\d,]+)", done.stderr)
         if m is None:
             raise RuntimeError(f"no instruction count in cachegrind's output:\n{done.stderr[-500:]}")
