@@ -505,7 +505,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     else:
         fluent.append(("handempty",))
     guard: dict[str, str] = {}  # a drawer -> the drawer above it (every other openable guards itself)
-    drawers_seen: list[str] = []  # openable drawers: guarded by the drawer above, known once all parts are
+    drawers_seen: list[str] = []  # openable drawers: their guard is known once every cabinet's parts are read
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
     flag_preds = [f for f in ("support", "container", "openable", "switchable") if f in domain.predicates]
