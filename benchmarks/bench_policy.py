@@ -43,7 +43,7 @@ def _tiny(folder: Path) -> Path:
 
 def _rate(spec: str, steps: int, task: str = "sod-easy-00") -> float:
     from gsr_sym import bench
-    from gsr_sym.bench.policies import make_policy
+    from gsr_sym.policy.registry import make_policy
 
     env = bench.make(task)
     pol = make_policy(spec)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 
 def _plans() -> dict[str, list[str]]:
-    from gsr_sym.bench.freeze import benchmark_dir
+    from gsr_sym.tasks.freeze import benchmark_dir
 
     data = json.loads((benchmark_dir() / "baselines.json").read_text(encoding="utf-8"))
     out: dict[str, list[str]] = {}
@@ -37,7 +37,7 @@ def _plans() -> dict[str, list[str]]:
 
 def _one(args: tuple[str, list[str], int]) -> dict:
     tid, plan, seed = args
-    from gsr_sym.bench.freeze import load_task
+    from gsr_sym.tasks.freeze import load_task
     from gsr_sym.sim.run import run_plan
 
     task = load_task(tid)

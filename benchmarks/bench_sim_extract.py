@@ -15,7 +15,7 @@ import time
 
 def main() -> int:
     from gsr_sym.bench import task_ids
-    from gsr_sym.bench.freeze import load_task
+    from gsr_sym.tasks.freeze import load_task
     from gsr_sym.sim.extract import scene_check
 
     t0 = time.perf_counter()

@@ -18,7 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 
 def _one(tid: str) -> tuple[str, int, int, tuple[str, ...]]:
-    from gsr_sym.bench.freeze import load_task
+    from gsr_sym.tasks.freeze import load_task
     from gsr_sym.sim.reach import check_reach
     from gsr_sym.sim.world import build
 

@@ -27,7 +27,7 @@ ITEMS = ("cube_red", "cube_yellow", "cube_blue", "cube_green", "cube_white", "mu
 
 
 def _node(nid: str, asset: str, states=()) -> dict:
-    from gsr_sym.bench.assets import catalogue
+    from gsr_sym.tasks.assets import catalogue
 
     a = catalogue()[asset]
     attrs = {"asset": asset} | ({"color": a.color} if a.color else {})

@@ -71,3 +71,7 @@ class GoalError(GsrError):
 
 class PlanFormatError(GsrError):
     """A plan file is malformed (names the field)."""
+
+
+class LMError(GsrError):
+    """A language-model policy or its prompt cannot be built or cannot act (names the spec or the file)."""

@@ -346,7 +346,7 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
     ...                     "pick cube_1", "Action: END"], scene=[scene] * 4)
     [1.0, 0.0, 0.0, 1.0]
     """
-    from gsr_sym.policy.prompt import command_object, compact_lines, object_lines
+    from gsr_sym.prompt import command_object, compact_lines, object_lines
 
     tasks = _tasks(len(completions), scene, None, domain, need_goal=False)
     lines_of: dict[int, dict[str, str]] = {}

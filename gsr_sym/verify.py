@@ -706,6 +706,36 @@ class Verifier:
         # a goal holds exactly when its best alternative is complete (see pddl.formula)
         return (s_ / t_ if t_ else 1.0), s_ == t_
 
+    # -- the executable actions ---------------------------------------------------
+    def commands(self) -> list[str]:
+        """Every command that names one object of the scene, in the scene's order: pick, place on,
+        place inside; open/close where the category opens, turn on/off where it switches.  The
+        verifier judges which of them apply (:meth:`executable`)."""
+        out: list[str] = []
+        category, names = self.problem.category, self._ids
+        for i in self.problem.graph.ids():
+            cat = category(names[i])
+            out += [f"pick {i}", f"place on {i}", f"place inside {i}"]
+            if cat.openable:
+                out += [f"open {i}", f"close {i}"]
+            if cat.switchable:
+                out += [f"turn on {i}", f"turn off {i}"]
+        return out
+
+    def executable(self, state: State, commands: Iterable[str] | None = None, *, end: bool = False) -> list[str]:
+        """The commands (default: :meth:`commands`) that execute from ``state`` without error, in
+        their order; with ``end``, END too when the verifier accepts it (the goal holds), and END
+        alone when nothing else applies.  The rank policy, the data engine and the model-free
+        floors all choose among these."""
+        out = [c for c in (self.commands() if commands is None else commands)
+               if (r := self.step(state, c).report).valid and r.error is None]
+        if end:
+            r = self.step(state, "END").report
+            if r.valid and r.error is None:
+                out.append("END")
+            return out or ["END"]
+        return out
+
     # -- one step ---------------------------------------------------------------
     def step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int = 0,
              seen: "set[Atom] | frozenset[Atom] | _Seen" = frozenset()) -> StepResult:

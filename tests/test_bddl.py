@@ -7,7 +7,7 @@ import time
 import pytest
 
 from gsr_sym.bddl import MAX_EXPANSION, BddlError, import_task, parse_bddl, read_bddl
-from gsr_sym.bddl.cli import main as import_main
+from gsr_sym.cli.imports import main as import_main
 from gsr_sym.cli import main as gsr_main
 from gsr_sym.compile import compile_graph
 from gsr_sym.planning import solve

@@ -7,11 +7,11 @@ from collections import Counter
 import pytest
 
 from gsr_sym import bench
-from gsr_sym.bench.assets import catalogue
-from gsr_sym.bench.families import load_families
-from gsr_sym.bench.freeze import benchmark_dir, load_task, write_benchmark
-from gsr_sym.bench.generate import CELLS, generate
-from gsr_sym.bench.noise import observe, repair
+from gsr_sym.tasks.assets import catalogue
+from gsr_sym.tasks.families import load_families
+from gsr_sym.tasks.freeze import benchmark_dir, load_task, write_benchmark
+from gsr_sym.tasks.generate import CELLS, generate
+from gsr_sym.env.noise import observe, repair
 from gsr_sym.resources import resolve_domain
 from gsr_sym.verify import Verifier
 
@@ -265,7 +265,7 @@ def test_replay_policy_runs_a_fixed_plan(tmp_path):
 
 
 def test_the_180_frozen_tasks_are_180_different_tasks():
-    from gsr_sym.bench.generate import symbolic_key
+    from gsr_sym.tasks.generate import symbolic_key
 
     keys = {symbolic_key(load_task(t).graph) for t in bench.task_ids()}
     assert len(keys) == 180
@@ -274,7 +274,7 @@ def test_the_180_frozen_tasks_are_180_different_tasks():
 def test_repair_keeps_a_container_inside_a_container_on_the_household_domain():
     """A bowl in a drawer is right on the household domain (containers go into containers) and
     must survive the observation repair; on gsr a container inside a container is still turned back."""
-    from gsr_sym.bench.noise import Observation, repair
+    from gsr_sym.env.noise import Observation, repair
     from gsr_sym.resources import resolve_domain
     from gsr_sym.scene_graph import Edge, Node
 
@@ -292,7 +292,7 @@ def test_repair_keeps_a_container_inside_a_container_on_the_household_domain():
 def test_repair_keeps_no_more_inside_a_container_than_its_capacity():
     """A noisy observation with four cups in a bowl (it holds 3) repairs to a graph that compiles."""
     from gsr_sym import compile_graph
-    from gsr_sym.bench.noise import Observation, repair
+    from gsr_sym.env.noise import Observation, repair
     from gsr_sym.resources import resolve_domain
     from gsr_sym.scene_graph import Edge, Node
 

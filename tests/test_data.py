@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from gsr_sym.bench.generate import CELLS
+from gsr_sym.tasks.generate import CELLS
 from gsr_sym.cli import main
 from gsr_sym.data import KINDS, SetPlan, check_folder, recheck, run
 from gsr_sym.data.augment import rename_graph, rename_map, rename_text, strip, word_map

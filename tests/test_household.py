@@ -253,7 +253,7 @@ def test_stacks_stand_inside_containers_but_nothing_goes_onto_what_it_carries():
 
 
 def test_the_import_report_lists_the_nodes_it_made(capsys):
-    from gsr_sym.bddl.cli import main
+    from gsr_sym.cli.imports import main
 
     im = import_task(read_bddl(HOUSEHOLD))
     made = {i: (c, w) for i, c, w in im.made}

@@ -75,7 +75,7 @@ def test_template_file_errors(tmp_path):
 
 
 def test_prompt_cli(capsys):
-    from gsr_sym.policy.cli import main
+    from gsr_sym.cli.prompt import main
 
     assert main(["sas-complex-00", "--candidates"]) == 0
     out = capsys.readouterr().out
@@ -103,7 +103,7 @@ def test_spec_parsing_and_errors():
 
 
 def test_make_policy_knows_lm_specs(tiny):
-    from gsr_sym.bench.policies import PolicyError, make_policy
+    from gsr_sym.policy.registry import PolicyError, make_policy
 
     pol = make_policy(f"hf:{tiny}?mode=rank")
     assert pol.settings()["mode"] == "rank" and pol.settings()["template"] == "engine"
@@ -202,14 +202,14 @@ def test_smollm2_embedded_default_runs_offline():
 
 
 def test_import_gsr_sym_policy_does_not_import_torch():
-    code = "import sys, gsr_sym.policy, gsr_sym.train, gsr_sym.bench.policies; print('torch' in sys.modules)"
+    code = "import sys, gsr_sym.policy, gsr_sym.train, gsr_sym.policy.registry; print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
 
 
 def test_compact_template_renders_the_observed_graph_as_the_data_engine_does(tmp_path):
     from gsr_sym.data import SetPlan, run
-    from gsr_sym.policy.prompt import compact_scene
+    from gsr_sym.prompt import compact_scene
 
     t = load_template("compact")
     assert t.scene == "compact"
@@ -237,7 +237,7 @@ def test_grounded_template_replies_with_the_objects_line_then_the_action(tmp_pat
     'Action: <command>'; the data engine's planning rows are written that way, the verifier reads
     the command after 'Action:', and rank decoding scores each executable action in that form."""
     from gsr_sym.data import SetPlan, run
-    from gsr_sym.policy.prompt import compact_lines, compact_scene
+    from gsr_sym.prompt import compact_lines, compact_scene
 
     t = load_template("grounded")
     assert t.scene == "compact" and t.answer != "{action}"

@@ -13,7 +13,7 @@ import pytest
 pytest.importorskip("pybullet")
 pytest.importorskip("ompl")
 
-from gsr_sym.bench.freeze import load_task  # noqa: E402
+from gsr_sym.tasks.freeze import load_task  # noqa: E402
 from gsr_sym.compile import compile_graph  # noqa: E402
 from gsr_sym.scene_graph import from_dict  # noqa: E402
 from gsr_sym.sim import motion, skills  # noqa: E402
@@ -180,7 +180,7 @@ def test_runs_are_deterministic_under_a_seed():
 def test_cli_run_writes_the_run_folder(tmp_path):
     from PIL import Image
 
-    from gsr_sym.sim.cli import main
+    from gsr_sym.cli.sim import main
 
     out = tmp_path / "run"
     rc = main(["run", str(ROOT / "problems/examples/closed_box_fixed.json"), "--out", str(out)])
@@ -216,13 +216,13 @@ def test_cli_errors_are_typed(monkeypatch, tmp_path):
 def test_importing_gsr_sym_sim_does_not_import_pybullet():
     import subprocess
 
-    code = "import sys, gsr_sym.sim, gsr_sym.bench.env, gsr_sym.bench.runner; print('pybullet' in sys.modules, 'ompl' in sys.modules)"
+    code = "import sys, gsr_sym.sim, gsr_sym.env.gym_env, gsr_sym.bench.runner; print('pybullet' in sys.modules, 'ompl' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False False"
 
 
 def test_environment_physics_mode_observes_the_extracted_graph():
-    from gsr_sym.bench.env import GSREnv
+    from gsr_sym.env.gym_env import GSREnv
 
     task = load_task("sod-easy-00")
     env = GSREnv(task, physics=True)

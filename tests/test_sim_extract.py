@@ -10,7 +10,7 @@ pytest.importorskip("pybullet")
 pytest.importorskip("ompl")
 
 from gsr_sym.bench import task_ids  # noqa: E402
-from gsr_sym.bench.freeze import load_task  # noqa: E402
+from gsr_sym.tasks.freeze import load_task  # noqa: E402
 from gsr_sym.sim.extract import Thresholds, extract, scene_check  # noqa: E402
 from gsr_sym.sim.world import build  # noqa: E402
 

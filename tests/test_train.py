@@ -169,7 +169,7 @@ def test_config_errors(tmp_path):
     cfg = load_grpo(tmp_path / "g.toml")
     with pytest.raises(TrainError, match="'penalty' is used by none"):
         reward_functions(cfg.rewards, cfg.reward_options)
-    from gsr_sym.train.cli import main
+    from gsr_sym.cli.train import main
 
     assert main(["sft", "--config", str(tmp_path / "missing.toml")]) == 2
 

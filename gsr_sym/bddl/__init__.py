@@ -4,7 +4,7 @@
 maps it onto a domain through the table beside it (``domains/household.bddl.json``, or
 ``domains/gsr.bddl.json`` for ``"gsr"``; :mod:`gsr_sym.bddl.importer`), and
 ``gsr-sym import FILE.bddl`` writes the scene graph, the plan file and the import report
-(:mod:`gsr_sym.bddl.cli`).
+(:mod:`gsr_sym.cli.imports`).
 """
 
 from gsr_sym.bddl.importer import MAX_EXPANSION, Dropped, Imported, Mapped, import_task

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from gsr_sym._io import write_atomic
-from gsr_sym.bench.generate import CELLS
+from gsr_sym.tasks.generate import CELLS
 
 PLANNERS = ("fast-downward", "fast-downward-opt", "pyperplan")
 
@@ -34,7 +34,7 @@ def _alarm(signum, frame):  # pragma: no cover - runs in workers
 
 def solve_task(task: str, planner: str, timeout: float = 60.0) -> dict[str, Any]:
     """Plan for one frozen task and verify the plan; a JSON-able record."""
-    from gsr_sym.bench.freeze import load_task
+    from gsr_sym.tasks.freeze import load_task
     from gsr_sym.planning import solve
     from gsr_sym.verify import Verifier
 

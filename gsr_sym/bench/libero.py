@@ -1,99 +1,22 @@
-"""A LIBERO suite for the bench: tasks from a folder of BDDL files, run by any bench policy.
+"""A LIBERO suite for the bench: the imported tasks (:mod:`gsr_sym.tasks.libero`) run by any bench policy.
 
-``load_tasks(folder)`` imports every ``*.bddl`` under ``folder`` (:mod:`gsr_sym.bddl`) as a
-:class:`LiberoTask`, which has what :class:`gsr_sym.bench.env.GSREnv` and the policies read from a
-GSR-Bench task (``id``, ``cell``, ``instruction``, ``goal``, ``graph``, ``problem()``). The cell is
-``libero-<level>``, the level read from LIBERO's folder names (``libero_object`` → ``object``,
-``libero_spatial`` → ``spatial``, ``libero_goal`` → ``goal``, ``libero_10`` → ``long``,
-``libero_90`` → ``90``), so the paper's LIBERO columns come out of :func:`run_libero`.
+:func:`run_libero` writes the paper's LIBERO columns (Object, Spatial, Goal, Long) and LIBERO-90.
 """
 
 from __future__ import annotations
 
 import json
 import statistics
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
-from gsr_sym.bddl import Imported, import_task, read_bddl
-from gsr_sym.compile import Problem, compile_graph
-from gsr_sym.scene_graph import SceneGraph, from_dict
-
-LEVELS = {"libero_object": "object", "libero_spatial": "spatial", "libero_goal": "goal", "libero_10": "long",
-          "libero_90": "90"}
-#: Column order of the tables (the paper's LIBERO columns first).
-ORDER = ("object", "spatial", "goal", "long", "90")
-
-
-@dataclass(frozen=True, eq=False)
-class LiberoTask:
-    """One imported BDDL task: ``id`` is ``libero-<level>-<nn>`` (files sorted by name), ``name`` the file stem."""
-
-    id: str
-    cell: str
-    name: str
-    graph: SceneGraph
-    goal: str
-    instruction: str
-    weakened: bool
-    imported: Imported
-
-    @property
-    def suite(self) -> str:
-        return "libero"
-
-    @property
-    def domain(self) -> str:
-        """The domain the task was imported onto (the bench's policies plan and act over it)."""
-        return self.imported.domain
-
-    @property
-    def level(self) -> str:
-        return self.cell.split("-", 1)[1]
-
-    def problem(self, domain: str | None = None) -> Problem:
-        """The task compiled over ``domain`` (default: the one it was imported onto)."""
-        return compile_graph(self.graph, domain or self.imported.domain, goal=self.goal,
-                             instruction=self.instruction or None, name=self.id)
-
-
-def level_of(folder: Path) -> str:
-    """A LIBERO folder name as a level (``libero_goal`` → ``goal``); other names are kept, lowercased."""
-    return LEVELS.get(folder.name, folder.name.lower().replace("_", "-") or "tasks")
-
-
-def load_tasks(folder: str | Path, *, domain: str = "household") -> list[LiberoTask]:
-    """Every BDDL file under ``folder`` as a task (sorted by level, then file name).
-
-    Raises:
-        BddlError: naming the file, line and column of the first file that cannot be imported.
-    """
-    root = Path(folder)
-    by_level: dict[str, list[Path]] = {}
-    for path in sorted(root.rglob("*.bddl")):
-        by_level.setdefault(level_of(path.parent), []).append(path)
-    tasks = []
-    for level in sorted(by_level, key=lambda lv: (ORDER.index(lv) if lv in ORDER else len(ORDER), lv)):
-        for i, path in enumerate(by_level[level]):
-            im = import_task(read_bddl(path), domain)
-            tid = f"libero-{level}-{i:02d}"
-            tasks.append(LiberoTask(tid, f"libero-{level}", path.stem, from_dict(im.scene, source=str(path)),
-                                    im.goal, im.instruction, im.weakened, im))
-    return tasks
-
-
-def make(task: LiberoTask, *, noise: float = 0.0, max_steps: int | None = None, physics: bool = False):
-    """The text environment of one LIBERO task (the GSR-Bench environment, unchanged)."""
-    from gsr_sym.bench.env import GSREnv
-
-    return GSREnv(task, noise=noise, max_steps=max_steps, physics=physics)  # type: ignore[arg-type]
-
+from gsr_sym.env import make_libero as make
+from gsr_sym.tasks.libero import LEVELS, ORDER, LiberoTask, load_tasks
 
 def run_episode(task: LiberoTask, trial: int, noise: float, policy: str, base_seed: int = 0,
                 max_steps: int | None = None):
     """One episode of a bench policy on a LIBERO task, as the bench runner's :class:`Episode`."""
-    from gsr_sym.bench.policies import make_policy
+    from gsr_sym.policy.registry import make_policy
     from gsr_sym.bench.runner import Episode
 
     env = make(task, noise=noise, max_steps=max_steps)

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from gsr_sym._io import write_atomic
-from gsr_sym.bench.generate import CELLS, LEVELS, SUITES
+from gsr_sym.tasks.generate import CELLS, LEVELS, SUITES
 
 _SUITE_TITLE = {"sod": "Task-SOD", "sas": "Task-SAS", "gcg": "Task-GCG"}
 
@@ -66,12 +66,12 @@ def run_episode(task: str, trial: int, noise: float, policy: str, base_seed: int
     """One episode of ``policy`` on ``task`` (a frozen task id); ``physics=True`` executes each
     valid step in pybullet (the sim extra) and the policy observes the re-extracted graph."""
     from gsr_sym.bench import make
-    from gsr_sym.bench.policies import make_policy
+    from gsr_sym.policy.registry import make_policy
 
     if physics:
         from gsr_sym.bench import optimal_lengths
-        from gsr_sym.bench.env import GSREnv
-        from gsr_sym.bench.freeze import load_task
+        from gsr_sym.env.gym_env import GSREnv
+        from gsr_sym.tasks.freeze import load_task
 
         t = load_task(task)
         env = GSREnv(t, noise=noise, max_steps=max_steps, optimal_length=optimal_lengths().get(t.id), physics=True)

@@ -16,8 +16,7 @@ from gsr_sym.compile import compile_graph
 from gsr_sym.data.augment import (END_STATES, GROUNDING_TEMPLATES, NAMINGS, PHRASINGS, SHUFFLES, phrasings,
                                   rename_graph, rename_ids, rename_map, rename_text, stable_int, word_map)
 from gsr_sym.data.samples import KINDS, LabelError, make_row, scene_json
-from gsr_sym.data.trajectories import (PlanCache, build_trajectories, command_space, content_hash, ids_goal,
-                                       scene_task, valid_actions)
+from gsr_sym.data.trajectories import PlanCache, build_trajectories, content_hash, ids_goal, scene_task
 from gsr_sym.verify import Verifier
 
 GENERATOR_VERSION = "1"
@@ -87,7 +86,7 @@ def _bases(trajs: list[tuple[str, ...]], starts: list[int], states: list[list[fr
                 add(("forward", st[t], st[t + n]), Base("forward", ti, t, n))
     for state, (ti, t) in first.items():
         add(("grounding", state), Base("grounding", ti, t))
-        ok = set(valid_actions(verifier, state, space))
+        ok = set(verifier.executable(state, space))
         for a in sorted(ok):
             add(("world_model", state, a), Base("world_model", ti, t, action=a))
         bad = [a for a in space if a not in ok]
@@ -162,7 +161,7 @@ def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPL
     ``kinds``: only these sample kinds (all six when empty); ``variants``: at most this many
     augmentation variants per base sample (all of the paper's factors when 0), a different
     subset for each base; ``prompt``: ``"compact"`` writes planning samples in the compact
-    policy template's form (gsr_sym/policy/templates/compact.toml); ``cells``: the scenes of these
+    policy template's form (gsr_sym/templates/compact.toml); ``cells``: the scenes of these
     GSR-Bench cells only, in turn (all nine when empty); ``orders``: how other orders of the plan
     are found (:func:`~gsr_sym.data.trajectories.reorderings`), at most ``reorders`` of them.  The defaults give the engine's
     original samples, byte for byte.
@@ -195,7 +194,7 @@ def scene_samples(seed: int, index: int, cache: PlanCache, *, quota: int = SAMPL
             states.append(st)
         instr = tuple(rename_text(p, words) for p in phrasings(task.instruction, task.family.paraphrases, scene_id))
         worlds.append((mapping, prob, ver, states, g, instr, {}))
-    pools = _bases(trajs, [t.start for t in trajectories], worlds[0][3], worlds[0][2], command_space(problem.graph, problem), rng,
+    pools = _bases(trajs, [t.start for t in trajectories], worlds[0][3], worlds[0][2], worlds[0][2].commands(), rng,
                    tuple(kinds))
     meta = {"scene_id": scene_id, "task": task.id, "cell": task.cell, "split": split_of(scene_id)}
     rows: list[dict[str, Any]] = []

@@ -165,7 +165,7 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
             raise LabelError("the actions do not reach the goal")
         answer = actions[0] if actions else "END"
         if "prompt" in params:
-            from gsr_sym.policy.prompt import compact_lines, object_lines
+            from gsr_sym.prompt import compact_lines, object_lines
 
             t = prompt_template(str(params["prompt"]))
             lines = compact_lines(g.to_dict(), seed=seed if params.get("shuffle") else None)
@@ -194,10 +194,10 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
 
 @functools.lru_cache(maxsize=8)
 def prompt_template(name: str):
-    """A policy prompt template (gsr_sym/policy/templates) for planning samples written in its form;
+    """A policy prompt template (gsr_sym/templates) for planning samples written in its form;
     only templates whose scene form the engine can render (``compact``)."""
-    from gsr_sym.policy.errors import LMError
-    from gsr_sym.policy.prompt import load_template
+    from gsr_sym.errors import LMError
+    from gsr_sym.prompt import load_template
 
     try:
         t = load_template(name)

@@ -66,7 +66,7 @@ class SetPlan:
     def __post_init__(self) -> None:
         object.__setattr__(self, "kinds", tuple(self.kinds))
         object.__setattr__(self, "cells", tuple(self.cells))
-        from gsr_sym.bench.generate import CELLS
+        from gsr_sym.tasks.generate import CELLS
         from gsr_sym.data.samples import KINDS
 
         unknown = [c for c in self.cells if c not in CELLS]

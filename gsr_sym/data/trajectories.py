@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gsr_sym._io import write_atomic
-from gsr_sym.bench.generate import CELLS, SEEDS_PER_CELL, Task, generate
+from gsr_sym.tasks.generate import CELLS, SEEDS_PER_CELL, Task, generate
 from gsr_sym.compile import Problem, compile_graph
 from gsr_sym.data.augment import strip
 from gsr_sym.pddl.formula import is_conjunctive, literals
@@ -190,23 +190,6 @@ def reorderings(verifier: Verifier, plan: tuple[str, ...], rng: random.Random, *
     return found[1:]
 
 
-def command_space(graph: SceneGraph, problem: Problem) -> list[str]:
-    """Every command that names one node (the verifier judges which apply)."""
-    out = []
-    for n in graph.nodes:
-        cat = problem.category(problem.ids[n.id])
-        out += [f"pick {n.id}", f"place on {n.id}", f"place inside {n.id}"]
-        if cat.openable:
-            out += [f"open {n.id}", f"close {n.id}"]
-        if cat.switchable:
-            out += [f"turn on {n.id}", f"turn off {n.id}"]
-    return out
-
-
-def valid_actions(verifier: Verifier, state: frozenset, space: list[str]) -> list[str]:
-    return [c for c in space if (r := verifier.step(state, c).report).valid and r.error is None]
-
-
 def build_trajectories(task: Task, cache: PlanCache, rng: random.Random, *, reorders: int = 3,
                        intermediate: bool = True, orders: str = "swaps") -> tuple[Problem, list[Trajectory]]:
     """The scene's problem (over its stripped graph) and its verified trajectories (possibly none)."""
@@ -219,11 +202,11 @@ def build_trajectories(task: Task, cache: PlanCache, rng: random.Random, *, reor
         out.append(Trajectory(plan, "plan"))
         out += [Trajectory(p, "reorder") for p in reorderings(verifier, plan, rng, limit=reorders, orders=orders)]
     if intermediate:
-        space = command_space(graph, problem)
+        space = verifier.commands()
         state = problem.init
         prefix: list[str] = []
         for _ in range(rng.randint(1, 3)):
-            acts = valid_actions(verifier, state, space)
+            acts = verifier.executable(state, space)
             if not acts:
                 break
             c = rng.choice(acts)

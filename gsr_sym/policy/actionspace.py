@@ -40,12 +40,7 @@ class ActionSpace:
         nothing else applies."""
         if self._verifier is None:
             return [*self.commands, "END"]
-        out = []
-        for c in (*self.commands, "END"):
-            r = self._verifier.step(self._state, c).report
-            if r.valid and r.error is None:
-                out.append(c)
-        return out or ["END"]
+        return self._verifier.executable(self._state, self.commands, end=True)
 
     def check(self, reply: str) -> Check:
         if self._verifier is None:
@@ -58,15 +53,14 @@ class ActionSpace:
 def grounded_goal(task: Any, info: dict[str, Any]) -> str:
     """The task's goal grounded once on the first observation (``initially`` and the roles keep
     their meaning at later steps), as PDDL over the ids; the task's own goal if it does not compile."""
-    from gsr_sym.bench.noise import repair
-    from gsr_sym.bench.policies import _observation
+    from gsr_sym.env.noise import observed_graph
     from gsr_sym.compile import compile_graph
     from gsr_sym.pddl.formula import to_pddl
     from gsr_sym.resources import resolve_domain
 
     try:
         domain = getattr(task, "domain", "gsr")  # GSR-Bench tasks have none: gsr
-        graph = repair(_observation(info), resolve_domain(domain).taxonomy)
+        graph = observed_graph(info, resolve_domain(domain).taxonomy)
         p0 = compile_graph(graph, domain, goal=task.goal, name=task.id)
     except GsrError:
         return task.goal
@@ -76,21 +70,20 @@ def grounded_goal(task: Any, info: dict[str, Any]) -> str:
 def action_space(task: Any, info: dict[str, Any], goal: str | None = None) -> ActionSpace:
     """The action space of the observation in ``info`` for GSR-Bench task ``task``; ``goal``: the
     goal grounded on the first observation (:func:`grounded_goal`), else the task's own."""
-    from gsr_sym.bench.noise import repair
-    from gsr_sym.bench.policies import _observation
+    from gsr_sym.env.noise import observed_graph
     from gsr_sym.compile import compile_graph
-    from gsr_sym.data.trajectories import command_space
     from gsr_sym.resources import resolve_domain
     from gsr_sym.verify import Verifier
 
     domain = getattr(task, "domain", "gsr")
-    graph = repair(_observation(info), resolve_domain(domain).taxonomy)
+    graph = observed_graph(info, resolve_domain(domain).taxonomy)
     ids = tuple(n.id for n in graph.nodes)
     try:
         problem = compile_graph(graph, domain, goal=goal or task.goal, name=task.id)
     except GsrError:
         return ActionSpace(ids, tuple(f"pick {i}" for i in ids), None, None)
-    return ActionSpace(ids, tuple(command_space(graph, problem)), Verifier(problem), problem.init)
+    verifier = Verifier(problem)
+    return ActionSpace(ids, tuple(verifier.commands()), verifier, problem.init)
 
 
 def grammar(ids: Sequence[str]) -> str:

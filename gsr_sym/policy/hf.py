@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gsr_sym.policy.errors import LMError
+from gsr_sym.errors import LMError
 
 #: How many bytes of expanded KV cache one scoring batch may hold.
 _CACHE_BUDGET = 256 << 20

@@ -24,8 +24,8 @@ from typing import Any
 
 from gsr_sym.actions import extract
 from gsr_sym.policy.actionspace import action_space, grammar, grounded_goal
-from gsr_sym.policy.errors import LMError
-from gsr_sym.policy.prompt import Template
+from gsr_sym.errors import LMError
+from gsr_sym.prompt import Template
 
 MODES = ("free", "grammar", "rank", "feedback")
 
@@ -133,7 +133,7 @@ class LMPolicy:
         t = self.template
         if t.answer == "{action}":
             return commands
-        from gsr_sym.policy.prompt import compact_lines, object_lines
+        from gsr_sym.prompt import compact_lines, object_lines
 
         lines = object_lines(compact_lines(info["graph"]))
         return [t.answer_text(c, lines) for c in commands]

@@ -13,7 +13,7 @@ import urllib.error
 import urllib.request
 from dataclasses import dataclass
 
-from gsr_sym.policy.errors import LMError
+from gsr_sym.errors import LMError
 
 
 @dataclass(frozen=True, slots=True)

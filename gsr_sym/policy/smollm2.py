@@ -16,7 +16,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from gsr_sym.policy.errors import LMError
+from gsr_sym.errors import LMError
 
 NAME = "smollm2-135m-instruct"
 

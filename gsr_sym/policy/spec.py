@@ -23,9 +23,9 @@ from typing import Any
 from urllib.parse import parse_qsl
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.policy.errors import LMError
+from gsr_sym.errors import LMError
 from gsr_sym.policy.lm import Decoding, LMPolicy
-from gsr_sym.policy.prompt import load_template
+from gsr_sym.prompt import load_template
 
 BACKENDS = {"hf": "a transformers folder: hf:<dir>", "smollm2": "the embedded SmolLM2-135M-Instruct",
             "openai": "an OpenAI-compatible server: openai:<base_url>#<model>"}

@@ -236,7 +236,7 @@ def body_aabb(p: Any, body: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
 # -- sizes and kinds -------------------------------------------------------------------
 
 def _asset_of(node: Any) -> Any:
-    from gsr_sym.bench.assets import catalogue
+    from gsr_sym.tasks.assets import catalogue
 
     cat = catalogue()
     name = node.attributes.get("asset")

@@ -120,7 +120,7 @@ class SFTConfig:
     train: TrainSpec = field(default_factory=TrainSpec)
     #: an ``accelerate launch`` config for multi-GPU runs (docs only: the launcher reads it)
     accelerate_config: str | None = None
-    #: the prompt template the samples are written in (gsr_sym/policy/templates), recorded in
+    #: the prompt template the samples are written in (gsr_sym/templates), recorded in
     #: final/gsr_policy.json so the policy prompts the model the same way: "engine" (the data
     #: engine's prompt) or "compact" (samples made with the engine's compact prompt option)
     template: str = "engine"

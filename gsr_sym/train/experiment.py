@@ -74,7 +74,7 @@ def runs(out: Path) -> list[Run]:
 
 def _tasks(which: str) -> list[str]:
     from gsr_sym import bench
-    from gsr_sym.bench.generate import CELLS
+    from gsr_sym.tasks.generate import CELLS
 
     if which == "all":
         return list(bench.task_ids())
@@ -150,7 +150,7 @@ def stage_grpo(out: Path, config: str) -> None:
 
 
 def stage_eval(out: Path, only: Sequence[str] = (), max_workers: int | None = None) -> None:
-    from gsr_sym.bench.policies import make_policy
+    from gsr_sym.policy.registry import make_policy
     from gsr_sym.bench.runner import run_bench
 
     for r in runs(out):
@@ -173,7 +173,7 @@ def stage_eval(out: Path, only: Sequence[str] = (), max_workers: int | None = No
 
 def cell_stats(folder: Path) -> dict[str, dict[str, float]]:
     """Per cell: TP, success, invalid-action rate (rejected steps / steps) and episodes of a bench folder."""
-    from gsr_sym.bench.generate import CELLS
+    from gsr_sym.tasks.generate import CELLS
 
     eps = [json.loads(line) for line in (folder / "episodes.jsonl").read_text(encoding="utf-8").splitlines()]
     out = {}
@@ -190,7 +190,7 @@ def cell_stats(folder: Path) -> dict[str, dict[str, float]]:
 
 
 def stage_table(out: Path) -> str:
-    from gsr_sym.bench.generate import CELLS
+    from gsr_sym.tasks.generate import CELLS
 
     results: dict[str, Any] = {}
     for r in runs(out):

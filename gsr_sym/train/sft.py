@@ -74,8 +74,8 @@ def run_sft(cfg: SFTConfig, *, dry_run: bool = False, max_steps: int | None = No
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "config.json", json.dumps(to_dict(cfg) | {"dry_run": dry_run}, indent=1) + "\n")
-    from gsr_sym.policy.errors import LMError
-    from gsr_sym.policy.prompt import load_template
+    from gsr_sym.errors import LMError
+    from gsr_sym.prompt import load_template
 
     try:
         load_template(cfg.template)

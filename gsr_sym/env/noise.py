@@ -121,3 +121,19 @@ def repair(obs: Observation, taxonomy=None) -> SceneGraph:
                     kept.append(Edge(n.id, "ontop", surface))
                     located[n.id] = surface
     return scene_graph(obs.nodes, kept, obs.holding)
+
+
+def observation_of(info: dict) -> Observation:
+    """The observation a step's ``info["graph"]`` (the environment's dict form) carries."""
+    from gsr_sym.scene_graph import from_dict
+
+    g = info["graph"]
+    nodes = tuple(from_dict({"nodes": g["nodes"], "edges": []}).nodes)
+    edges = tuple(Edge(e["source"], e["relation"], e["target"]) for e in g["edges"])
+    return Observation(nodes, edges, g["robot"]["holding"])
+
+
+def observed_graph(info: dict, taxonomy=None) -> SceneGraph:
+    """The consistent graph a policy plans on: the observation in ``info``, repaired with the
+    domain's ``taxonomy`` (:func:`repair`)."""
+    return repair(observation_of(info), taxonomy)

@@ -317,8 +317,8 @@ def _noise_rates(text: str) -> list[float]:
 
 def _bench(args: argparse.Namespace) -> int:
     from gsr_sym.bench import task_ids
-    from gsr_sym.bench.generate import parse_task_id
-    from gsr_sym.bench.policies import make_policy
+    from gsr_sym.tasks.generate import parse_task_id
+    from gsr_sym.policy.registry import make_policy
     from gsr_sym.bench.runner import run_bench
 
     noise = _noise_rates(args.noise)
@@ -372,12 +372,12 @@ def _baselines(args: argparse.Namespace) -> int:
 
 def _generate(args: argparse.Namespace) -> int:
     if args.freeze:
-        from gsr_sym.bench.freeze import write_benchmark
+        from gsr_sym.tasks.freeze import write_benchmark
 
         files = write_benchmark(args.freeze)
         print(f"wrote {len(files)} files under {args.freeze}")
         return EXIT_OK
-    from gsr_sym.bench.generate import generate
+    from gsr_sym.tasks.generate import generate
     from gsr_sym.errors import GsrError
 
     if not args.cell:
@@ -451,10 +451,10 @@ def _datagen(args: argparse.Namespace) -> int:
 
 #: command -> (module, help); the module's ``main(argv) -> int`` parses its own arguments.
 _DELEGATED = {
-    "sim": ("gsr_sym.sim.cli", "execute a plan in pybullet with IK and OMPL (needs the sim extra)"),
-    "train": ("gsr_sym.train.cli", "SFT or GRPO training of a language-model policy (needs the llm extra)"),
-    "prompt": ("gsr_sym.policy.cli", "print the policy prompt of a GSR-Bench task"),
-    "import": ("gsr_sym.bddl.cli", "import a BDDL task (LIBERO or BEHAVIOR) as a scene graph and a plan file"),
+    "sim": ("gsr_sym.cli.sim", "execute a plan in pybullet with IK and OMPL (needs the sim extra)"),
+    "train": ("gsr_sym.cli.train", "SFT or GRPO training of a language-model policy (needs the llm extra)"),
+    "prompt": ("gsr_sym.cli.prompt", "print the policy prompt of a GSR-Bench task"),
+    "import": ("gsr_sym.cli.imports", "import a BDDL task (LIBERO or BEHAVIOR) as a scene graph and a plan file"),
 }
 _DELEGATED_HELP = {k: v[1] for k, v in _DELEGATED.items()}
 

@@ -1,4 +1,4 @@
-"""Prompts of a language-model policy, from template files (``gsr_sym/policy/templates/*.toml``).
+"""Prompts of a language-model policy, from template files (``gsr_sym/templates/*.toml``).
 
 A template has ``system``, ``user``, ``feedback`` and ``history_empty`` strings.  ``user`` may
 use ``{scene}`` (the rendered scene graph), ``{instruction}``, ``{history}`` (the actions so far,
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.policy.errors import LMError
+from gsr_sym.errors import LMError
 
 TEMPLATES = Path(__file__).parent / "templates"
 _KEYS = ("system", "user", "feedback", "history_empty", "scene", "answer", "answer_end")

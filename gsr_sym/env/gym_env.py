@@ -36,8 +36,8 @@ from typing import Any
 import gymnasium as gym
 from gymnasium import spaces
 
-from gsr_sym.bench.generate import Task
-from gsr_sym.bench.noise import Observation, observe
+from gsr_sym.tasks.generate import Task
+from gsr_sym.env.noise import Observation, observe
 from gsr_sym.pddl.formula import holds
 from gsr_sym.verify import Verifier
 

@@ -19,8 +19,8 @@ import random
 from collections import Counter
 from dataclasses import dataclass, field
 
-from gsr_sym.bench.assets import Asset, catalogue
-from gsr_sym.bench.families import Family, family_for_cell
+from gsr_sym.tasks.assets import Asset, catalogue
+from gsr_sym.tasks.families import Family, family_for_cell
 from gsr_sym.compile import Problem, compile_graph
 from gsr_sym.errors import GsrError
 from gsr_sym.scene_graph import AABB, Edge, Node, Pose, SceneGraph, scene_graph

@@ -31,7 +31,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from gsr_sym import bench
         from gsr_sym.policy.actionspace import action_space
-        from gsr_sym.policy.prompt import load_template
+        from gsr_sym.prompt import load_template
 
         template = load_template(args.template)
         if args.task not in bench.task_ids():
@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.candidates:
             cands = action_space(env.task, info, goal).executable()
             if template.answer != "{action}":  # each in the reply form rank decoding scores
-                from gsr_sym.policy.prompt import compact_lines, object_lines
+                from gsr_sym.prompt import compact_lines, object_lines
 
                 lines = object_lines(compact_lines(info["graph"]))
                 cands = [template.answer_text(c, lines).replace("\n", " | ") for c in cands]

@@ -48,8 +48,8 @@ def _load(spec: str):
 
         pf = load_plan(path)
         return pf.name or path.stem, pf.problem, list(pf.plan)
-    from gsr_sym.bench.freeze import benchmark_dir, load_task
-    from gsr_sym.bench.generate import parse_task_id
+    from gsr_sym.tasks.freeze import benchmark_dir, load_task
+    from gsr_sym.tasks.generate import parse_task_id
 
     parse_task_id(spec)
     task = load_task(spec)
@@ -119,7 +119,7 @@ def _extract(args: argparse.Namespace) -> int:
 
         graph = load(path)
     else:
-        from gsr_sym.bench.freeze import load_task
+        from gsr_sym.tasks.freeze import load_task
 
         graph = load_task(args.scene).graph
     with build(graph, seed=args.seed) as world:

@@ -17,7 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from gsr_sym._io import write_atomic
-from gsr_sym.bench.generate import CELLS, SEEDS_PER_CELL, Task, generate, parse_task_id
+from gsr_sym.tasks.generate import CELLS, SEEDS_PER_CELL, Task, generate, parse_task_id
 from gsr_sym.resources import problems_dir
 from gsr_sym.scene_graph import load
 
@@ -59,7 +59,7 @@ def write_benchmark(root: str | Path | None = None, *, cells: tuple[str, ...] = 
 def load_task(tid: str) -> Task:
     """A frozen task by id: its scene comes from the committed file (a task id beyond the
     frozen seeds is generated)."""
-    from gsr_sym.bench.families import family_for_cell
+    from gsr_sym.tasks.families import family_for_cell
 
     cell, seed = parse_task_id(tid)
     path = benchmark_dir() / cell / f"{tid}.scene.json"

@@ -1,4 +1,4 @@
-"""Policies for GSR-Bench: observation -> action text.
+"""The policy registry: a spec string -> a policy (observation -> action text).
 
 A policy is anything with ``reset(task, observation, info)`` and
 ``act(observation, info) -> str``.  Built in (``make_policy(spec)``):
@@ -25,8 +25,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from gsr_sym.actions import VERBS, VERB_TEXT
-from gsr_sym.bench.generate import Task
-from gsr_sym.bench.noise import Observation, repair
+from gsr_sym.tasks.generate import Task
+from gsr_sym.env.noise import observed_graph
 from gsr_sym.errors import GsrError
 from gsr_sym.scene_graph import Edge, from_dict
 
@@ -39,13 +39,6 @@ class Policy(Protocol):
 
 class PolicyError(GsrError):
     pass
-
-
-def _observation(info: dict[str, Any]) -> Observation:
-    g = info["graph"]
-    nodes = tuple(from_dict({"nodes": g["nodes"], "edges": []}).nodes)
-    edges = tuple(Edge(e["source"], e["relation"], e["target"]) for e in g["edges"])
-    return Observation(nodes, edges, g["robot"]["holding"])
 
 
 class PlannerPolicy:
@@ -83,7 +76,7 @@ class PlannerPolicy:
         self.replans += 1
         try:
             domain = getattr(self._task, "domain", "gsr")  # GSR-Bench tasks have none: gsr
-            graph = repair(_observation(info), resolve_domain(domain).taxonomy)
+            graph = observed_graph(info, resolve_domain(domain).taxonomy)
             if self._goal is None:
                 p0 = compile_graph(graph, domain, goal=self._task.goal, name=self._task.id)
                 self._goal = to_pddl(p0.goal) if p0.goal is not None else "(and)"
