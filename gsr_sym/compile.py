@@ -384,20 +384,58 @@ def compile_graph(graph: SceneGraph, bundle: DomainBundle | str = "gsr", *, goal
 
 def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, instruction: str | None,
              name: str) -> Problem:
-    domain, tax = bundle.domain, bundle.taxonomy
-    # per node, in the graph's order: lists read side by side below (a dict lookup by id per
-    # node and per pass costs cache misses on a 100k-node scene)
-    nodes = graph.nodes
+    """The compile's phases, in order: read the nodes (categories, colours), name the objects,
+    then the facts — places, counted room, the gripper, each node's own facts, the household's
+    size and region facts — and last the problem.  The phases append to one list of static and
+    one of fluent atoms (made sets once, at the end: every atom hashed once)."""
+    b = _Build(graph, bundle)
+    _read_nodes(b)
+    _name_objects(b)
+    _place_facts(b)
+    _room_facts(b)
+    _gripper_facts(b)
+    _node_facts(b)
+    _household_facts(b)
+    problem = _problem(b, name, instruction)
+    return problem.with_goal(goal, instruction) if goal is not None else problem
+
+
+class _Build:
+    """What the phases of one compile share: the graph and domain, per-node lists in the graph's
+    order (read side by side: a dict lookup by id per node and per pass costs cache misses on a
+    100k-node scene), the name maps, and the atoms so far."""
+
+    __slots__ = ("graph", "bundle", "domain", "tax", "nodes", "cat_list", "cats", "color_list", "colors",
+                 "name_list", "renamed", "back", "ids", "names", "objects", "large", "counted", "capped", "top",
+                 "static", "fluent", "fixed_states", "contained", "inside_at", "covered", "home", "held", "guard",
+                 "drawers_seen")
+
+    def __init__(self, graph: SceneGraph, bundle: DomainBundle) -> None:
+        self.graph, self.bundle = graph, bundle
+        self.domain, self.tax = bundle.domain, bundle.taxonomy
+        self.nodes = graph.nodes
+        self.static: list[Atom] = []
+        self.fluent: list[Atom] = []
+        self.fixed_states: set[Atom] = set()  # full/empty/folded/unfolded: fluent words no action changes
+        self.guard: dict[str, str] = {}  # a drawer -> the drawer above it (every other openable guards itself)
+        self.held: str | None = None
+
+
+def _read_nodes(b: _Build) -> None:
+    """Each node's category and lower-cased colour (refusing an unknown category or a colour
+    that is not a name); every palette colour becomes an object, so a goal may name one no node has."""
+    tax, nodes, domain = b.tax, b.nodes, b.domain
     known = tax.categories
     cat_list: list[Category] = []
     for n in nodes:
         cat = known.get(n.category)
         cat_list.append(cat if cat is not None else tax.get(n.category, where=f"node '{n.id}'"))
-    # id -> category: a dict where the household passes below read every node's, else a few
-    # lookups (inside edges' targets, parts, the held object) through the graph's own index
-    cats: Mapping[str, Category] = dict(zip([n.id for n in nodes], cat_list)) \
-        if not _EVERY_CATEGORY.isdisjoint(domain.predicates) else _CategoryOf(graph, tax)
-    color_list: list[str | None] = []  # each node's colour, lower-cased (the has-color atom's)
+    b.cat_list = cat_list
+    # id -> category: a dict where the household passes read every node's, else a few lookups
+    # (inside edges' targets, parts, the held object) through the graph's own index
+    b.cats = dict(zip([n.id for n in nodes], cat_list)) \
+        if not _EVERY_CATEGORY.isdisjoint(domain.predicates) else _CategoryOf(b.graph, tax)
+    color_list: list[str | None] = []
     valid_colors: set[str] = set()
     for n in nodes:
         c = n.attributes.get("color") if n.attributes else None
@@ -410,43 +448,49 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                                    where=f"node '{shown(n.id)}': attributes.color")
             valid_colors.add(c)
         color_list.append(c.lower())
-    # every palette colour is an object, so a goal may name a colour no node has
-    colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
-    id_list, name_list, renamed, back = _pddl_names(graph, domain, colors)
-    # id <-> PDDL name and PDDL name -> type: dicts, or for a large scene maps over the lists in
-    # node order (no dict of an entry per node is built; see gsr_sym._views)
+    b.color_list = color_list
+    b.colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
+
+
+def _name_objects(b: _Build) -> None:
+    """The PDDL objects: id <-> name and name -> type (dicts, or for a large scene maps over the
+    lists in node order: see gsr_sym._views), the colours, and the count objects of counted room
+    (household: a support of capacity N > 1 or furniture with a capacity, a container with room
+    inside: count0 … countN)."""
+    graph, domain, cats = b.graph, b.domain, b.cats
+    id_list, name_list, renamed, back = _pddl_names(graph, domain, b.colors)
+    b.name_list, b.renamed, b.back = name_list, renamed, back
     index = graph._index
-    large = len(nodes) >= LARGE
+    b.large = large = len(b.nodes) >= LARGE
     ids: Mapping[str, str] = IdMap(index, name_list) if large else dict(zip(id_list, name_list))
-    names: Mapping[str, str] = NameMap(index, renamed, back, id_list) if large else dict(zip(name_list, id_list))
-    extra = {c: "color" for c in colors}  # the objects that are no node's
-    # supports with counted room (household: an item support of capacity N > 1, furniture with a
-    # capacity): count objects count0 … countN
-    counted = {ids[n.id]: c.capacity for n in graph.nodes
-               if (c := cats[n.id]).capacity and (c.capacity > 1 or c.kind == "furniture")} \
+    b.ids = ids
+    b.names = NameMap(index, renamed, back, id_list) if large else dict(zip(name_list, id_list))
+    extra = {c: "color" for c in b.colors}  # the objects that are no node's
+    b.counted = {ids[n.id]: c.capacity for n in graph.nodes
+                 if (c := cats[n.id]).capacity and (c.capacity > 1 or c.kind == "furniture")} \
         if "level" in domain.predicates else {}
-    # containers with counted room inside (household: a bowl holds 3), over the same count objects
-    capped = {ids[n.id]: c.inside_capacity for n in graph.nodes
-              if (c := cats[n.id]).container and c.inside_capacity} \
+    b.capped = {ids[n.id]: c.inside_capacity for n in graph.nodes
+                if (c := cats[n.id]).container and c.inside_capacity} \
         if "inner-level" in domain.predicates else {}
-    top = max((*counted.values(), *capped.values()), default=0)
+    b.top = top = max((*b.counted.values(), *b.capped.values()), default=0)
     if top:
         extra.update({c: "count" for c in COUNTS[:top + 1]})
-    types = [c.type for c in cat_list]
-    objects: Mapping[str, str] = NameMap(index, renamed, back, types, extra) if large \
+    types = [c.type for c in b.cat_list]
+    b.objects = NameMap(index, renamed, back, types, extra) if large \
         else {**dict(zip(name_list, types)), **extra}
 
-    # lists, made sets once at the end (every atom hashed once, not into a set per kind and again
-    # into their union)
-    static: list[Atom] = []
-    fluent: list[Atom] = []
-    # each node's place, by position: the graph's first ontop/inside edge of each node and its
-    # target's position, read side by side with the names (no id hashed again)
+
+def _place_facts(b: _Build) -> None:
+    """Each node's ontop/inside atom, from the graph's first such edge of each node and its
+    target's position (read side by side with the names: no id hashed again); what is inside
+    something and what has something on it, for the node facts."""
+    graph, name_list, cat_list, fluent = b.graph, b.name_list, b.cat_list, b.fluent
+    n_nodes = len(b.nodes)
     support, up = graph._located()
     contained: dict[str, str] = {}  # name -> the container it is inside
-    inside_at = bytearray(len(nodes))  # 1 where the node is inside something
-    covered = bytearray(len(nodes))  # 1 where something stands on the node
-    home_list: list[Atom | None] = [None] * len(nodes)  # each node's ontop/inside atom
+    inside_at = bytearray(n_nodes)  # 1 where the node is inside something
+    covered = bytearray(n_nodes)  # 1 where something stands on the node
+    home_list: list[Atom | None] = [None] * n_nodes  # each node's ontop/inside atom
     for i, e in enumerate(support):
         if e is None:
             continue
@@ -462,8 +506,10 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             covered[j] = 1
         atom = home_list[i] = (e.relation, s, t)
         fluent.append(atom)
-    home: Mapping[str, Atom] = NameMap(index, renamed, back, home_list) if large else \
+    b.contained, b.inside_at, b.covered = contained, inside_at, covered
+    b.home = NameMap(graph._index, b.renamed, b.back, home_list) if b.large else \
         {x: a for x, a in zip(name_list, home_list) if a is not None}
+    domain, ids, names = b.domain, b.ids, b.names
     # a domain whose place-on needs (uncontained s) keeps stacks out of containers (gsr; household uses bears)
     stacks_inside = "place-on" in domain.schemas and not any(a[0] == "uncontained"
                                                              for a in domain.schemas["place-on"].pre)
@@ -473,15 +519,21 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 raise CompileError(f"'{e}': {e.target} is inside {names[contained[t]]}; "
                                    f"the {domain.name} domain does not stack things inside containers",
                                    where=f"edge '{e}'")
+
+
+def _room_facts(b: _Build) -> None:
+    """Counted room (household): the count objects' order, and how many things stand on each
+    counted support and are inside each counted container (refused past its capacity)."""
+    static, fluent, top = b.static, b.fluent, b.top
     if top:
         static.append(("zero", COUNTS[0]))
         for k in range(1, top + 1):
             static.append(("succ", COUNTS[k - 1], COUNTS[k]))
             static.append(("positive", COUNTS[k]))
-    # counted room: how many things stand on each counted support and are inside each counted container
-    rooms = ((counted, [ids[e.target] for e in graph.edges if e.relation == "ontop"] if counted else [],
+    counted, capped, ids, names, cats = b.counted, b.capped, b.ids, b.names, b.cats
+    rooms = ((counted, [ids[e.target] for e in b.graph.edges if e.relation == "ontop"] if counted else [],
               "level", "within", "stand on"),
-             (capped, list(contained.values()), "inner-level", "inner-within", "are inside"))
+             (capped, list(b.contained.values()), "inner-level", "inner-within", "are inside"))
     for caps, holders, level, within, verb in rooms:
         if not caps:
             continue
@@ -496,15 +548,27 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                                    where=f"node '{names[x]}'")
             fluent.append((level, x, COUNTS[k]))
             static.extend((within, x, COUNTS[m]) for m in range(1, cap + 1))
-    held = ids[graph.holding] if graph.holding else None
+
+
+def _gripper_facts(b: _Build) -> None:
+    """``(holding x)`` (x must be movable) or ``(handempty)``."""
+    graph = b.graph
+    held = b.held = b.ids[graph.holding] if graph.holding else None
     if held is not None:
-        if not cats[graph.holding].movable:  # type: ignore[index]
-            raise CompileError(f"the robot holds {graph.holding}, a {cats[graph.holding].name} that cannot be "  # type: ignore[index]
-                               "moved", where="robot")
-        fluent.append(("holding", held))
+        cat = b.cats[graph.holding]  # type: ignore[index]
+        if not cat.movable:
+            raise CompileError(f"the robot holds {graph.holding}, a {cat.name} that cannot be moved", where="robot")
+        b.fluent.append(("holding", held))
     else:
-        fluent.append(("handempty",))
-    guard: dict[str, str] = {}  # a drawer -> the drawer above it (every other openable guards itself)
+        b.fluent.append(("handempty",))
+
+
+def _node_facts(b: _Build) -> None:
+    """Each node's own facts, one pass in node order: the affordance flags its category declares,
+    the derived ``clear``/``uncontained`` (household: ``apart``, ``uncounted``), its states
+    (refused where the category cannot have them), colour, parts and the drawers' guards."""
+    domain, static, fluent, cats, ids, held = b.domain, b.static, b.fluent, b.cats, b.ids, b.held
+    counted, capped, guard, fixed_states = b.counted, b.capped, b.guard, b.fixed_states
     drawers_seen: list[str] = []  # openable drawers: their guard is known once every cabinet's parts are read
     statics_of: dict[str, tuple[str, ...]] = {}  # per category: the static type facts it affords
     # the affordance predicates this domain declares (gsr has no switchable: its type says it)
@@ -512,9 +576,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     packable = "packable" in domain.predicates
     uncounted, apart = "uncounted" in domain.predicates, "apart" in domain.predicates
     inner = "inner-uncounted" in domain.predicates
-    fixed_states: set[Atom] = set()  # full/empty/folded/unfolded: fluent words no action changes
     static_add, fluent_add = static.append, fluent.append
-    for n, x, cat, color, inn, cov in zip(nodes, name_list, cat_list, color_list, inside_at, covered):
+    for n, x, cat, color, inn, cov in zip(b.nodes, b.name_list, b.cat_list, b.color_list, b.inside_at, b.covered):
         flags = statics_of.get(cat.name)
         if flags is None:
             flags = statics_of[cat.name] = tuple(
@@ -534,14 +597,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             fluent_add(("clear", x))
         states = n.states
         if states:
-            where = f"node '{n.id}'"
-            for word in ("open", "closed"):
-                if word in states and not cat.openable:
-                    kind = "has no lid or door" if not cat.lidless else "has no lid (it is always open)"
-                    raise CompileError(f"state '{word}': a {cat.name} {kind}", where=where)
-            for word in ("on", "off"):
-                if word in states and not cat.switchable:
-                    raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
+            _check_states(n.id, states, cat)
             for word in ("full", "empty", "folded", "unfolded"):
                 if word in states:
                     fluent.append((STATE_PREDICATES[word], x))
@@ -569,7 +625,27 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             for upper, lower in zip(drawers, drawers[1:]):
                 static.append(("guard", upper, lower))
                 guard[lower] = upper  # the top drawer guards itself, as every other openable (below)
-    if "fits" in domain.predicates:  # what goes into what (household): by the categories' sizes
+    b.drawers_seen = drawers_seen
+
+
+def _check_states(nid: str, states: Iterable[str], cat: Category) -> None:
+    """Refuse open/closed on what cannot open and on/off on what cannot switch."""
+    where = f"node '{nid}'"
+    for word in ("open", "closed"):
+        if word in states and not cat.openable:
+            kind = "has no lid or door" if not cat.lidless else "has no lid (it is always open)"
+            raise CompileError(f"state '{word}': a {cat.name} {kind}", where=where)
+    for word in ("on", "off"):
+        if word in states and not cat.switchable:
+            raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
+
+
+def _household_facts(b: _Build) -> None:
+    """The household domain's static facts: what fits into what and what a one-thing support
+    bears (by the categories' sizes), regions anchored to an object, and the guard of each
+    drawer no drawer above guards (itself)."""
+    graph, domain, cats, ids, static, index = b.graph, b.domain, b.cats, b.ids, b.static, b.graph._index
+    if "fits" in domain.predicates:  # what goes into what: by the categories' sizes
         movables = [n for n in graph.nodes if cats[n.id].movable]
         for c in graph.nodes:
             cc = cats[c.id]
@@ -578,7 +654,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             for o in movables:
                 if o.id != c.id and cats[o.id].fits_inside(cc):
                     static.append(("fits", ids[o.id], ids[c.id]))
-    if "bears" in domain.predicates:  # what a one-thing support takes on top (household): by size
+    if "bears" in domain.predicates:  # what a one-thing support takes on top: by size
         movables = [n for n in graph.nodes if cats[n.id].movable]
         for sup in graph.nodes:
             cs = cats[sup.id]
@@ -587,7 +663,7 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
             for o in movables:
                 if o.id != sup.id and cs.bears(cats[o.id]):
                     static.append(("bears", ids[sup.id], ids[o.id]))
-    if "anchored" in domain.predicates:  # regions named after an object (household)
+    if "anchored" in domain.predicates:  # regions named after an object
         for n in graph.nodes:
             anchor, side = n.attributes.get("anchor"), n.attributes.get("side")
             if anchor is None or cats[n.id].name != "region":
@@ -598,22 +674,28 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
                 raise CompileError(f"side '{shown(str(side))}' of an anchored region is one of "
                                    f"{', '.join(REGION_SIDES)}", where=f"node '{n.id}'")
             static.append(("beneath" if side == "under" else "anchored", ids[n.id], ids[anchor]))
-    for x in drawers_seen:
-        if x not in guard:
-            static_add(("guard", x, x))
+    for x in b.drawers_seen:
+        if x not in b.guard:
+            static.append(("guard", x, x))
+
+
+def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
+    """The problem: its PDDL name, the initial state and its static part (what no action changes,
+    also full/empty/folded/unfolded: states no meta-skill touches), and the index the verifier
+    starts from."""
     try:
         pddl_name = name.lower() if name[0].isalpha() else f"task-{name}".lower()
     except IndexError:
         pddl_name = "task"
-    # what no action changes is static, also full/empty/folded/unfolded (states no meta-skill touches)
+    domain, static, fluent = b.domain, b.static, b.fluent
     sp = domain.static_predicates
     # the predicates `static` can hold here: those added when declared, and those added anyway
     possible = {p for p in _STATIC_ADDS if p in domain.predicates} | {"has-color", "part-of", "guard"}
-    if top:
+    if b.top:
         possible |= {"zero", "succ", "positive"}
-    if counted:
+    if b.counted:
         possible.add("within")
-    if capped:
+    if b.capped:
         possible.add("inner-within")
     if "anchored" in domain.predicates:
         possible |= {"anchored", "beneath"}
@@ -621,15 +703,14 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
         # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);
         # each atom is hashed once, and the union reuses the sets' stored hashes
-        static_facts = frozenset(itertools.chain(static, (a for a in fixed_states if a[0] in sp)))
+        static_facts = frozenset(itertools.chain(static, (a for a in b.fixed_states if a[0] in sp)))
         init = static_facts.union(fluent)
     else:
         init = frozenset(itertools.chain(fluent, static))
         static_facts = frozenset(a for a in init if a[0] in sp)
-    indexed = Indexed(init, static_facts, held, home, guard if "guard" in sp else {})
-    problem = Problem(pddl_name, bundle, graph, objects, init, static_facts, names, ids,
-                      instruction=instruction, _home=home, _indexed=indexed)
-    return problem.with_goal(goal, instruction) if goal is not None else problem
+    indexed = Indexed(init, static_facts, b.held, b.home, b.guard if "guard" in sp else {})
+    return Problem(pddl_name, b.bundle, b.graph, b.objects, init, static_facts, b.names, b.ids,
+                   instruction=instruction, _home=b.home, _indexed=indexed)
 
 
 __all__ = ["COUNTS", "GOAL_RELATIONS", "PREDICATE_STATES", "Problem", "REGION_SIDES", "STATE_PREDICATES", "compile_graph"]

@@ -713,7 +713,7 @@ class Verifier:
         verifier judges which of them apply (:meth:`executable`)."""
         out: list[str] = []
         category, names = self.problem.category, self._ids
-        for i in self.problem.graph.ids():
+        for i in self.problem.graph.ids:
             cat = category(names[i])
             out += [f"pick {i}", f"place on {i}", f"place inside {i}"]
             if cat.openable:
