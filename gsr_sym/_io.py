@@ -265,3 +265,74 @@ def write_atomic(path: str | Path, text: str | bytes) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def iter_lines(path: str | Path, *, cap: int | None = None, error: type[GsrError] = GsrError):
+    """``(line number, bytes)`` of each line of a regular file, in bounded memory: a line longer
+    than ``cap`` (default :func:`max_bytes`) is refused naming ``file:line`` as soon as ``cap`` + 1
+    of its bytes are read (a 1.5 GB file without a newline costs ``cap`` bytes, not 1.5 GB)."""
+    limit = max_bytes() if cap is None else cap
+    where = shown(os.fspath(path) if isinstance(path, (str, Path)) else repr(path))
+    with open_regular(path, error=error) as fh:
+        lineno = 0
+        while True:
+            try:
+                line = fh.readline(limit + 1)
+            except OSError as exc:
+                raise error(f"cannot read: {exc.strerror or exc}", where=where) from None
+            if not line:
+                return
+            lineno += 1
+            if len(line) > limit and not (len(line) == limit + 1 and line.endswith(b"\n")):
+                raise error(f"line {lineno} is longer than the limit of {_megabytes(limit)} "
+                            "(raise it with GSR_SYM_MAX_BYTES)", where=f"{where}:{lineno}")
+            yield lineno, line
+
+
+def read_toml(path: str | Path, *, cap: int | None = None, error: type[GsrError] = GsrError) -> dict[str, Any]:
+    """The table of a TOML file, read through the bounded reader; a syntax error names the line."""
+    import tomllib
+
+    text = read_text(path, cap=cap, error=error)
+    where = shown(os.fspath(path))
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"not TOML: {shown(str(exc))}", where=where) from None
+    except RecursionError:
+        raise error("not TOML: nested too deeply", where=where) from None
+
+
+def check_output(path: str | Path, *, folder: bool, error: type[GsrError] = GsrError,
+                 what: str = "") -> Path:
+    """Refuse an output path before any work starts: a folder that is a file (or a file that is a
+    folder, a FIFO or a device), a path under a file, a place that is not writable, a name with a
+    NUL byte.  Returns the path; creates nothing."""
+    label = f"{what} " if what else ""
+    raw = os.fspath(path) if isinstance(path, (str, Path)) else repr(path)
+    where = shown(raw)
+    if not raw or "\x00" in raw:
+        raise error(f"{label}is not a usable path (empty, or it holds a NUL byte)", where=where or "''")
+    try:
+        p = Path(raw)
+        st = os.stat(p) if os.path.lexists(p) else None
+    except (OSError, ValueError, UnicodeEncodeError) as exc:
+        raise error(f"{label}is not a usable path: {getattr(exc, 'strerror', None) or exc}", where=where) from None
+    if st is not None:
+        if folder and not stat.S_ISDIR(st.st_mode):
+            raise error(f"{label}is a file, not a folder; give a folder (it is made if missing)", where=where)
+        if not folder and stat.S_ISDIR(st.st_mode):
+            raise error(f"{label}is a folder; give a file name", where=where)
+        if not folder and not stat.S_ISREG(st.st_mode):
+            raise error(f"{label}is not a regular file (a FIFO, a device or a socket); give a file name",
+                        where=where)
+    # the nearest existing ancestor (or the folder itself) must be a writable folder
+    probe = p if (folder and st is not None) else p.parent
+    probe = Path(os.path.abspath(probe))
+    while not os.path.lexists(probe) and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise error(f"{label}is under {shown(str(probe))}, which is a file, not a folder", where=where)
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise error(f"{label}cannot be written: {shown(str(probe))} is not writable", where=where)
+    return p

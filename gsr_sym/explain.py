@@ -140,3 +140,53 @@ _CONTAINER_ROOM = ("inside", "inner-within", "inside", "what is inside it", "con
 _ROOM = {"level": _SUPPORT_ROOM, "uncounted": _SUPPORT_ROOM, "within": _SUPPORT_ROOM,
          "inner-level": _CONTAINER_ROOM, "inner-uncounted": _CONTAINER_ROOM, "inner-within": _CONTAINER_ROOM}
 _UNCOUNTED = ("uncounted", "inner-uncounted")
+
+
+# -- messages in the user's words ---------------------------------------------------------------
+
+_WORD = None
+
+
+def renamed_ids(graph, domain="gsr") -> tuple[dict[str, str], frozenset[str]]:
+    """(PDDL name -> node id for the ids the compiler renamed (``floor`` -> ``floor_obj``), the
+    domain's type names): what :func:`plain` needs.  Empty when the graph does not compile."""
+    from gsr_sym.compile import compile_graph
+    from gsr_sym.errors import GsrError
+
+    try:
+        problem = compile_graph(graph, domain)
+    except GsrError:
+        return {}, frozenset()
+    names = {name: nid for nid, name in problem.ids.items() if name != nid}
+    return names, frozenset(problem.domain.types)
+
+
+def plain(message: str, renamed: tuple[Mapping[str, str], frozenset[str]] | Mapping[str, str] = ({}, frozenset()),
+          ) -> str:
+    """``message`` in the user's words: a PDDL name the compiler gave a node (``floor_obj``) becomes
+    its id (``floor``), and ``a`` before a type or category that starts with a vowel becomes ``an``
+    (``needs a appliance`` -> ``needs an appliance``).  One pass over the message."""
+    import re
+
+    global _WORD
+    if isinstance(renamed, tuple):
+        names, nouns = renamed
+    else:
+        names, nouns = renamed, frozenset()
+    if _WORD is None:
+        _WORD = re.compile(r"(?<![A-Za-z0-9_\-])(?:(a|A) (?=([A-Za-z_]+))|[A-Za-z][A-Za-z0-9_\-]*)")
+
+    def swap(m) -> str:
+        if m.group(1) is not None:
+            noun = m.group(2)
+            vowel = noun[:1].lower() in "aeiou" and (noun in nouns or noun.lower() in _VOWEL_NOUNS)
+            return m.group(1) + ("n " if vowel else " ")
+        w = m.group(0)
+        return names.get(w, w)
+
+    return _WORD.sub(swap, message)
+
+
+#: nouns that take ``an`` wherever they come from (the kinds of the domains' types)
+_VOWEL_NOUNS = frozenset({"appliance", "item", "object", "open", "openable", "apple", "orange", "orange_juice",
+                          "oven", "egg", "onion", "umbrella", "ice", "avocado", "eggplant"})

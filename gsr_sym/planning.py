@@ -349,7 +349,7 @@ def _run_group(cmd: list[str], cwd: str, timeout: float | None):
     import subprocess
 
     proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=not _IN_BOUNDED_CHILD)
     try:
         out, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -368,5 +368,97 @@ def _run_group(cmd: list[str], cwd: str, timeout: float | None):
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
-__all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "solve", "solve_with_driver", "strips_task",
-           "to_command"]
+#: True in the child of :func:`run_within`: the planner's processes stay in its process group, so
+#: that stopping the group at the deadline stops them all.
+_IN_BOUNDED_CHILD = False
+
+
+def run_within(work, seconds: float):
+    """``work()`` in a forked child process that is stopped (with every process it started) when
+    ``seconds`` have passed, wherever it is: reading the problem, unified-planning's grounding,
+    Fast Downward's translator or its search.
+
+    Returns ``work()``'s value (it must pickle), or ``None`` at the deadline.  A
+    :class:`~gsr_sym.errors.GsrError` raised by ``work`` is raised here again; any other
+    exception becomes a :class:`RuntimeError` naming it (a bug, not bad input).
+    """
+    import pickle
+    import select
+    import signal
+
+    deadline = time.monotonic() + seconds
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: never returns
+        code = 0
+        try:
+            os.close(r)
+            try:
+                os.setpgid(0, 0)
+            except OSError:
+                pass
+            global _IN_BOUNDED_CHILD
+            _IN_BOUNDED_CHILD = True
+            try:
+                payload: tuple = ("ok", work())
+            except GsrError as exc:
+                payload = ("gsr", type(exc), exc.message, exc.where)
+            except BaseException as exc:  # noqa: BLE001 - reported to the parent as a bug
+                payload = ("bug", f"{type(exc).__name__}: {exc}")
+            try:
+                data = pickle.dumps(payload)
+            except Exception as exc:  # noqa: BLE001
+                data = pickle.dumps(("bug", f"unpicklable result: {exc}"))
+            with os.fdopen(w, "wb") as fh:
+                fh.write(data)
+        except BaseException:  # noqa: BLE001
+            code = 1
+        finally:
+            os._exit(code)
+    os.close(w)
+    try:
+        os.setpgid(pid, pid)  # also here: the group exists whichever of the two runs first
+    except OSError:
+        pass
+
+    def stop() -> None:
+        for kill in (lambda: os.killpg(pid, signal.SIGKILL), lambda: os.kill(pid, signal.SIGKILL)):
+            try:
+                kill()
+            except (ProcessLookupError, PermissionError, OSError):
+                pass
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+
+    chunks: list[bytes] = []
+    try:
+        with os.fdopen(r, "rb", buffering=0) as fh:
+            while True:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    stop()
+                    return None
+                ready, _, _ = select.select([fh], [], [], left)
+                if ready:
+                    b = fh.read(1 << 16)
+                    if not b:
+                        break
+                    chunks.append(b)
+    except BaseException:  # interrupted: take the child and its planner down with it
+        stop()
+        raise
+    stop()  # it has written everything: reap it (and anything it left running)
+    if not chunks:
+        raise RuntimeError("the planning process ended without an answer")
+    payload = pickle.loads(b"".join(chunks))
+    if payload[0] == "ok":
+        return payload[1]
+    if payload[0] == "gsr":
+        raise payload[1](payload[2], where=payload[3])
+    raise RuntimeError(payload[1])
+
+
+__all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "run_within", "solve", "solve_with_driver",
+           "strips_task", "to_command"]

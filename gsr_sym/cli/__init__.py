@@ -32,8 +32,29 @@ def _positive(text: str) -> int:
     return value
 
 
+def _seconds(text: str) -> float:
+    """A time limit: a finite number of seconds above 0 (at most a week)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {_safe(repr(text))}") from None
+    if not math.isfinite(value) or not 0 < value <= 604_800:
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds above 0 (at most 604800), got {text!r}")
+    return value
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one escaped ``error:`` line for a bad command line (exit 2), not the usage text."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_INPUT, f"error: {_safe(self.prog, width=80)}: {_safe(message, lines=1, width=400)} "
+                              f"(see {_safe(self.prog, width=80)} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="gsr-sym", description="Symbolic verification of scene-graph plans.")
+    p = Parser(prog="gsr-sym", description="Symbolic verification of scene-graph plans.")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     v = sub.add_parser("verify", help="check plan.json files step by step (or a JSON Lines stream of plans)")
@@ -51,6 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compile", help="print the PDDL problem of a scene graph")
     c.add_argument("scene", help="a scene-graph JSON file")
     c.add_argument("--goal", help="a PDDL goal formula over the graph's ids")
+    c.add_argument("--goal-file", metavar="FILE", help="read the goal formula from FILE (for long goals)")
     c.add_argument("--instruction", help="the goal in words (a comment in the output)")
     c.add_argument("--domain", default="gsr", help="a name in domains/ or a path (default gsr)")
     c.add_argument("--name", default="task", help="the problem's name")
@@ -66,12 +88,14 @@ def _parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plan", help="plan with a classical planner; prints a plan.json that verify accepts")
     pl.add_argument("scene", help="a scene-graph JSON file")
-    pl.add_argument("--goal", required=True, help="a PDDL goal formula over the graph's ids")
+    pl.add_argument("--goal", help="a PDDL goal formula over the graph's ids (or --goal-file)")
+    pl.add_argument("--goal-file", metavar="FILE", help="read the goal formula from FILE (for long goals)")
     pl.add_argument("--instruction", help="the goal in words")
     pl.add_argument("--planner", default="fast-downward",
                     help="fast-downward (default), fast-downward-opt, pyperplan or pyperplan-opt")
     pl.add_argument("--domain", default="gsr")
-    pl.add_argument("--timeout", type=float, default=60.0, help="seconds (Fast Downward only)")
+    pl.add_argument("--timeout", type=_seconds, default=60.0,
+                    help="seconds for the whole call: reading, grounding and search, any planner (default 60)")
     pl.add_argument("--commands", action="store_true", help="print only the commands, one per line")
     pl.add_argument("-o", "--out", help="write the plan.json here")
 
@@ -98,7 +122,7 @@ def _parser() -> argparse.ArgumentParser:
     bl.add_argument("--suite", default="all")
     bl.add_argument("--level", default="all")
     bl.add_argument("--workers", type=_positive, default=2)
-    bl.add_argument("--timeout", type=float, default=30.0, help="seconds per task and planner")
+    bl.add_argument("--timeout", type=_seconds, default=30.0, help="seconds per task and planner")
     bl.add_argument("--out", default="results/baselines.json")
 
     g = sub.add_parser("generate", help="print a GSR-Bench task's scene graph, or regenerate the frozen benchmark")
@@ -186,9 +210,14 @@ def _compile(args: argparse.Namespace) -> int:
     from gsr_sym.compile import compile_graph
     from gsr_sym.scene_graph import load
 
+    goal = _goal_arg(args, required=False)
+    if args.out:
+        from gsr_sym._io import check_output
+
+        check_output(args.out, folder=False, what="--out")
     graph = load(args.scene)
-    with _naming(args.scene):
-        problem = compile_graph(graph, args.domain, goal=args.goal, instruction=args.instruction, name=args.name)
+    with _naming(args.scene, graph, args.domain):
+        problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction, name=args.name)
     text = problem.to_pddl()
     if args.out:
         from gsr_sym._io import write_atomic
@@ -202,21 +231,51 @@ def _compile(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-class _naming:
-    """Add the scene file to a compile error that names only a node or a field (or nothing)."""
+def _goal_arg(args: argparse.Namespace, *, required: bool) -> str | None:
+    """The goal of ``--goal`` or of ``--goal-file`` (read through the bounded reader; one of the two)."""
+    from gsr_sym.errors import GoalError, InputError
 
-    def __init__(self, path: str) -> None:
+    if args.goal is not None and args.goal_file is not None:
+        raise GoalError("give --goal or --goal-file, not both")
+    if args.goal_file is not None:
+        from gsr_sym._io import read_text
+
+        text = read_text(args.goal_file, error=InputError)
+        if not text.strip():
+            raise GoalError("the goal file is empty", where=args.goal_file)
+        return text
+    if required and args.goal is None:
+        raise GoalError("give the goal: --goal FORMULA or --goal-file FILE")
+    return args.goal
+
+
+class _naming:
+    """Add the scene file to a compile error that names only a node or a field (or nothing), and
+    put the error in the user's words: node ids for PDDL names (``floor_obj`` -> ``floor``), ``an``
+    before a vowel (:func:`gsr_sym.explain.plain`)."""
+
+    def __init__(self, path: str, graph=None, domain: str = "gsr") -> None:
         from gsr_sym.errors import shown
 
         self.path = shown(path)
+        self.graph = graph
+        self.domain = domain
 
     def __enter__(self) -> None:
         return None
 
     def __exit__(self, kind, exc, tb) -> bool:
-        if isinstance(exc, GsrError) and not (exc.where or "").startswith(self.path):
-            where = exc.where if not (exc.where or "").startswith("goal") else "--goal"
-            raise type(exc)(exc.message, where=self.path + (f": {where}" if where else "")) from None
+        if isinstance(exc, GsrError):
+            message, where = exc.message, exc.where or ""
+            if self.graph is not None:
+                from gsr_sym.explain import plain, renamed_ids
+
+                message = plain(message, renamed_ids(self.graph, self.domain))
+            if not where.startswith(self.path):
+                where = where if not where.startswith("goal") else "--goal"
+                where = self.path + (f": {where}" if where else "")
+            if message != exc.message or where != (exc.where or ""):
+                raise type(exc)(message, where=where) from None
         return False
 
 
@@ -274,14 +333,36 @@ def _demo(args: argparse.Namespace) -> int:
 
 
 def _plan(args: argparse.Namespace) -> int:
+    """Read, compile, ground and search in a child process stopped at ``--timeout`` (the whole call)."""
+    import time
+
     from gsr_sym.compile import compile_graph
-    from gsr_sym.planning import solve
+    from gsr_sym.planning import PLANNERS, PlanningError, PlanResult, run_within, solve
     from gsr_sym.scene_graph import load
 
+    t0 = time.monotonic()
+    if args.planner not in PLANNERS:
+        from gsr_sym._suggest import did_you_mean
+
+        raise PlanningError(f"unknown planner '{_safe(args.planner, width=80)}'{did_you_mean(args.planner, PLANNERS)}; "
+                            f"known: {', '.join(PLANNERS)}")
+    goal = _goal_arg(args, required=True)
+    if args.out:
+        from gsr_sym._io import check_output
+
+        check_output(args.out, folder=False, what="--out")
     graph = load(args.scene)
-    with _naming(args.scene):
-        problem = compile_graph(graph, args.domain, goal=args.goal, instruction=args.instruction)
-    result = solve(problem, args.planner, timeout=args.timeout)
+
+    def work() -> PlanResult:
+        with _naming(args.scene, graph, args.domain):
+            problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction)
+            left = max(0.5, args.timeout - (time.monotonic() - t0))
+            return solve(problem, args.planner, timeout=left)
+
+    result = run_within(work, max(0.1, args.timeout - (time.monotonic() - t0)))
+    if result is None:
+        result = PlanResult(args.planner, "timeout", (), (), time.monotonic() - t0,
+                            f"no answer within --timeout {args.timeout:g} s (reading, grounding and search)")
     if not result.solved:
         print(f"error: {args.planner}: no plan ({result.status}{': ' + result.message if result.message else ''})",
               file=sys.stderr)
@@ -291,13 +372,16 @@ def _plan(args: argparse.Namespace) -> int:
     else:
         doc = {"name": "plan", "description": f"{args.planner}: {result.length} steps in {result.seconds:.2f} s",
                "domain": args.domain, "scene": graph.to_dict(),
-               "goal": {"instruction": args.instruction, "pddl": args.goal} if args.instruction else args.goal,
+               "goal": {"instruction": args.instruction, "pddl": goal} if args.instruction else goal,
                "plan": [*result.commands, "END"]}
         text = json.dumps(doc, indent=2) + "\n"
     if args.out:
         from gsr_sym._io import write_atomic
 
-        write_atomic(args.out, text)
+        try:
+            write_atomic(args.out, text)
+        except OSError as exc:
+            raise GsrError(f"cannot write: {exc.strerror or exc}", where=args.out) from None
     else:
         sys.stdout.write(text)
     return EXIT_OK

@@ -14,7 +14,9 @@ from gsr_sym.errors import GsrError
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="gsr-sym prompt", description="print the policy prompt of a GSR-Bench task")
+    from gsr_sym.cli import Parser
+
+    p = Parser(prog="gsr-sym prompt", description="print the policy prompt of a GSR-Bench task")
     p.add_argument("task", help="a frozen task id, e.g. sod-easy-00")
     p.add_argument("--template", default="gsr", help="gsr (the paper's prompt), engine (the data engine's), compact, grounded (the CPU recipe's) "
                    "or a .toml")

@@ -14,7 +14,9 @@ from gsr_sym.errors import GsrError
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="gsr-sym train", description="SFT or GRPO training of a language-model policy")
+    from gsr_sym.cli import Parser
+
+    p = Parser(prog="gsr-sym train", description="SFT or GRPO training of a language-model policy")
     sub = p.add_subparsers(dest="stage", required=True)
     s = sub.add_parser("sft", help="supervised fine-tuning on data-engine samples (TRL SFTTrainer)")
     s.add_argument("--config", required=True, help="an SFT config (TOML), e.g. configs/cpu-sft.toml")

@@ -8,7 +8,6 @@ in batches that read the prompt's keys and values instead of recomputing them.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -172,13 +171,31 @@ def load(path: str | Path) -> HFModel:
     from transformers import AutoModelForCausalLM, AutoTokenizer
 
     set_threads()
+    from gsr_sym._io import read_json
+    from gsr_sym.errors import shown
+
     folder = Path(path)
-    if not folder.is_dir():
-        raise LMError("no such model folder", where=str(folder))
+    try:
+        is_dir = folder.is_dir()
+    except (OSError, ValueError):
+        is_dir = False
+    if not is_dir:
+        raise LMError("no such model folder", where=shown(str(folder)))
     template = None
     meta = folder / "gsr_policy.json"
-    if meta.is_file():
-        template = json.loads(meta.read_text(encoding="utf-8")).get("template")
+    if os.path.lexists(meta):
+        data = read_json(meta, cap=1 << 20, error=LMError)
+        if not isinstance(data, dict):
+            raise LMError(f"expected a JSON object, got {type(data).__name__}", where=shown(str(meta)))
+        template = data.get("template")
+        if template is not None and (not isinstance(template, str) or not template.strip()):
+            raise LMError(f"template must be a template name or a .toml path, got {shown(repr(template), 80)}",
+                          where=f"{shown(str(meta))}: template")
+    for name in ("config.json", "adapter_config.json", "tokenizer_config.json", "generation_config.json"):
+        if os.path.lexists(folder / name):  # read by transformers: first through the bounded, strict reader
+            data = read_json(folder / name, cap=16 << 20, error=LMError)
+            if not isinstance(data, dict):
+                raise LMError(f"expected a JSON object, got {type(data).__name__}", where=shown(str(folder / name)))
     try:
         if (folder / "adapter_config.json").is_file():
             from peft import AutoPeftModelForCausalLM
@@ -188,7 +205,9 @@ def load(path: str | Path) -> HFModel:
         else:
             model = AutoModelForCausalLM.from_pretrained(str(folder), dtype=torch.float32)
         tok = AutoTokenizer.from_pretrained(str(folder))
-    except (OSError, ValueError) as exc:
-        raise LMError(f"cannot load the model: {exc}", where=str(folder)) from None
+    except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError, RuntimeError, ImportError,
+            MemoryError) as exc:
+        raise LMError(f"cannot load the model: {type(exc).__name__}: {shown(str(exc), 200)}",
+                      where=shown(str(folder))) from None
     model.eval()
     return HFModel(model, tok, str(folder), template)

@@ -54,8 +54,19 @@ class Decoding:
                           where="mode")
         if self.score not in ("sum", "mean"):
             raise LMError(f"score must be 'sum' or 'mean', got '{self.score}'", where="score")
-        if self.k < 0 or self.max_new_tokens < 1 or self.temperature < 0 or self.history < 0:
-            raise LMError("k, history and temperature must be >= 0 and max_new_tokens >= 1", where="decoding")
+        import math
+
+        for name in ("k", "max_new_tokens", "history", "seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise LMError(f"{name} must be a whole number, got {v!r}"[:200], where=name)
+        t = self.temperature
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or not 0 <= t <= 100:
+            raise LMError(f"temperature must be a finite number from 0 to 100, got {t!r}"[:200], where="temperature")
+        if self.k < 0 or self.max_new_tokens < 1 or self.history < 0:
+            raise LMError("k and history must be >= 0 and max_new_tokens >= 1", where="decoding")
+        if self.k > 100 or self.max_new_tokens > 1_000_000 or self.history > 1_000_000:
+            raise LMError("k is at most 100, max_new_tokens and history at most 1000000", where="decoding")
 
 
 @dataclass(eq=False)

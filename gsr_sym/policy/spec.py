@@ -8,7 +8,10 @@ Backends (a plain dict, :data:`BACKENDS`):
 
 Options: ``mode`` (free, grammar, rank, feedback), ``k`` (feedback retries), ``template``
 (gsr, engine or a .toml path; default: the model's own from ``gsr_policy.json``, else gsr),
-``temperature``, ``max_new_tokens``, ``history``.  Examples::
+``temperature``, ``max_new_tokens``, ``history``; for ``openai`` also ``timeout`` (total seconds per
+request, default 120), ``max_bytes`` (the largest answer read, default 1 MB) and ``retries`` (on
+429/5xx, default 2).  Every number is checked (finite, in range, of the right type) and an option
+given twice is refused.  Examples::
 
     smollm2?mode=rank
     hf:results/experiment/grpo/final?mode=free
@@ -23,13 +26,16 @@ from typing import Any
 from urllib.parse import parse_qsl
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.errors import LMError
+from gsr_sym.errors import LMError, shown
 from gsr_sym.policy.lm import Decoding, LMPolicy
 from gsr_sym.prompt import load_template
 
 BACKENDS = {"hf": "a transformers folder: hf:<dir>", "smollm2": "the embedded SmolLM2-135M-Instruct",
             "openai": "an OpenAI-compatible server: openai:<base_url>#<model>"}
-_OPTIONS = {f.name: f.type for f in dataclasses.fields(Decoding) if f.name != "seed"} | {"template": "str"}
+#: options of the openai backend (gsr_sym/policy/openai_backend.py) -> their type
+_BACKEND_OPTIONS = {"timeout": "float", "max_bytes": "int", "retries": "int"}
+_OPTIONS = ({f.name: f.type for f in dataclasses.fields(Decoding) if f.name != "seed"} | {"template": "str"}
+            | _BACKEND_OPTIONS)
 
 
 @dataclasses.dataclass(frozen=True, slots=True)
@@ -51,10 +57,16 @@ def parse_spec(spec: str) -> Spec:
     if backend == "openai" and "#" not in target:
         raise LMError("openai needs the model name after '#': openai:<base_url>#<model>", where=spec)
     opts = parse_qsl(query, keep_blank_values=True, strict_parsing=False) if query else []
+    seen: set[str] = set()
     for k, _ in opts:
         if k not in _OPTIONS:
-            raise LMError(f"unknown option '{k}'{did_you_mean(k, _OPTIONS)}; known: {', '.join(_OPTIONS)}",
-                          where=spec)
+            raise LMError(f"unknown option '{shown(k, 60)}'{did_you_mean(k, _OPTIONS)}; known: {', '.join(_OPTIONS)}",
+                          where=shown(spec))
+        if k in seen:
+            raise LMError(f"option '{k}' is given twice", where=shown(spec))
+        seen.add(k)
+        if k in _BACKEND_OPTIONS and backend != "openai":
+            raise LMError(f"option '{k}' is for the openai backend", where=shown(spec))
     return Spec(backend, target, tuple(opts))
 
 
@@ -77,10 +89,30 @@ def load_backend(spec: Spec) -> Any:
         from gsr_sym.policy.smollm2 import plain_checkpoint
 
         return _hf(str(plain_checkpoint()))
-    from gsr_sym.policy.openai_backend import OpenAIModel
+    from gsr_sym.policy.openai_backend import DEFAULT_MAX_BYTES, DEFAULT_RETRIES, DEFAULT_TIMEOUT, OpenAIModel
 
     url, _, model = spec.target.partition("#")
-    return OpenAIModel(url, model)
+    opts = dict(spec.options)
+    return OpenAIModel(url, model, timeout=_number(opts, "timeout", DEFAULT_TIMEOUT),
+                       max_bytes=_number(opts, "max_bytes", DEFAULT_MAX_BYTES),
+                       retries=_number(opts, "retries", DEFAULT_RETRIES))
+
+
+def _number(opts: dict[str, str], key: str, default: Any) -> Any:
+    """Option ``key`` as its type (``_OPTIONS``): a finite float or a whole number, else an LMError."""
+    import math
+
+    if key not in opts:
+        return default
+    value, kind = opts[key], _OPTIONS[key]
+    try:
+        x: Any = float(value) if kind in ("float", float) else int(value)
+    except ValueError:
+        whole = "a whole number" if kind in ("int", int) else "a number"
+        raise LMError(f"option '{key}' must be {whole}, got '{shown(value, 60)}'", where=key) from None
+    if isinstance(x, float) and not math.isfinite(x):
+        raise LMError(f"option '{key}' must be a finite number, got '{shown(value, 60)}'", where=key)
+    return x
 
 
 def make_lm_policy(spec: str, *, seed: int = 0) -> LMPolicy:
@@ -89,13 +121,13 @@ def make_lm_policy(spec: str, *, seed: int = 0) -> LMPolicy:
     opts = dict(s.options)
     kwargs: dict[str, Any] = {"seed": seed}
     for key, value in opts.items():
-        if key == "template":
+        if key == "template" or key in _BACKEND_OPTIONS:
             continue
         kind = _OPTIONS[key]
         try:
-            kwargs[key] = value if kind in ("str", str) else (float(value) if kind in ("float", float) else int(value))
-        except ValueError:
-            raise LMError(f"option '{key}' must be a number, got '{value}'", where=spec) from None
+            kwargs[key] = value if kind in ("str", str) else _number(opts, key, None)
+        except LMError as exc:
+            raise LMError(exc.message, where=shown(spec)) from None
     decoding = Decoding(**kwargs)
     model = load_backend(s)
     if decoding.mode == "rank" and not getattr(model, "can_score", True):
