@@ -28,30 +28,52 @@ class CheckReport:
 
 def _check_file(path: str) -> tuple[int, Counter, list[str], list[tuple[str, str, str]]]:
     n, kinds, fails, keys = 0, Counter(), [], []
-    from gsr_sym._io import loads_json, open_regular
+    from gsr_sym._io import decode, iter_lines, loads_json
     from gsr_sym.data.shards import DataError
 
-    with open_regular(path, error=DataError) as fh:
-        for lineno, line in enumerate(fh, 1):
-            row = loads_json(line, where=f"{Path(path).name}:{lineno}", error=DataError)
-            n += 1
-            try:
+    name = shown(Path(path).name)
+    for lineno, line in iter_lines(path, error=DataError):
+        where = f"{name}:{lineno}"
+        row = loads_json(decode(line, where=where, error=DataError), where=where, error=DataError)
+        n += 1
+        try:
+            why = _shape(row)
+            if why is None:
                 kinds[row["kind"]] += 1
                 why = recheck(row)
                 keys.append((row["id"], row["scene_id"], row["split"]))
-            except GsrError as exc:
-                why = f"malformed sample: {exc}"
-            except (KeyError, TypeError, ValueError) as exc:
-                why = f"malformed sample: {type(exc).__name__} {shown(str(exc), 80)}"
-            if why:
-                fails.append(f"{Path(path).name}:{lineno} ({shown(str(row.get('kind')) if isinstance(row, dict) else '?', 40)}): {why}")
+        except GsrError as exc:
+            why = f"malformed sample: {exc}"
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError, RecursionError) as exc:
+            why = f"malformed sample: {type(exc).__name__} {shown(str(exc), 80)}"
+        if why:
+            fails.append(f"{where} ({shown(str(row.get('kind')) if isinstance(row, dict) else '?', 40)}): {why}")
     return n, kinds, fails, keys
+
+
+def _shape(row: object) -> str | None:
+    """Why a row is not a sample in shape (None when it is): an object whose ``messages`` are
+    ``{role, content}`` objects of strings and whose ``id``, ``kind``, ``scene_id`` and ``split`` are strings."""
+    if not isinstance(row, dict):
+        return f"malformed sample: a JSON {type(row).__name__}, not an object"
+    for key in ("id", "kind", "scene_id", "split"):
+        if not isinstance(row.get(key), str):
+            return f"malformed sample: {key} is not a string"
+    msgs = row.get("messages")
+    if not isinstance(msgs, list) or not all(isinstance(m, dict) and isinstance(m.get("role"), str)
+                                             and isinstance(m.get("content"), str) for m in msgs):
+        return "malformed sample: messages must be a list of {role, content} objects with string values"
+    return None
 
 
 def check_folder(folder: str | Path, *, workers: int = 1, limit: int = 50) -> CheckReport:
     from gsr_sym.data.shards import DataError
 
-    if not (Path(folder) / "shards").is_dir():
+    try:
+        is_data = (Path(folder) / "shards").is_dir()
+    except (OSError, ValueError):
+        is_data = False
+    if not is_data:
         raise DataError("not a datagen folder (no shards/ inside)", where=shown(str(folder)))
     files = sorted(str(p) for p in (Path(folder) / "shards").glob("part-*.jsonl"))
     rep = CheckReport()

@@ -64,6 +64,22 @@ class SetPlan:
     reorders: int = 3
 
     def __post_init__(self) -> None:
+        for name, lo, hi in (("samples", 1, 10**10), ("seed", -2**62, 2**62), ("per_scene", 1, 10**7),
+                             ("scenes_per_shard", 1, 10**7), ("variants", 0, 10**4), ("reorders", 0, 64)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise DataError(f"{name} must be a whole number from {lo} to {hi}, got {shown(repr(v), 60)}",
+                                where=name)
+        if not isinstance(self.intermediate, bool):
+            raise DataError(f"intermediate must be true or false, got {shown(repr(self.intermediate), 60)}",
+                            where="intermediate")
+        for name in ("version", "prompt", "orders"):
+            if not isinstance(getattr(self, name), str):
+                raise DataError(f"{name} must be a string, got {shown(repr(getattr(self, name)), 60)}", where=name)
+        for name in ("kinds", "cells"):
+            v = getattr(self, name)
+            if isinstance(v, str) or not isinstance(v, (list, tuple)) or not all(isinstance(x, str) for x in v):
+                raise DataError(f"{name} must be a list of names, got {shown(repr(v), 60)}", where=name)
         object.__setattr__(self, "kinds", tuple(self.kinds))
         object.__setattr__(self, "cells", tuple(self.cells))
         from gsr_sym.tasks.generate import CELLS
@@ -132,8 +148,10 @@ def prepare(out: str | Path, plan: SetPlan) -> Path:
     out = Path(out)
     cfg = out / "config.json"
     text = json.dumps(plan.to_dict(), indent=1, sort_keys=True) + "\n"
-    if cfg.is_file():
-        old = json.loads(cfg.read_text(encoding="utf-8"))
+    if os.path.lexists(cfg):
+        from gsr_sym._io import read_json
+
+        old = read_json(cfg, cap=1 << 20, error=DataError)
         if old != plan.to_dict():
             raise DataError(f"{out} holds another set ({old}); use a new folder or the same options",
                             where=str(cfg))
@@ -148,11 +166,15 @@ def load_plan(out: str | Path) -> SetPlan:
         raise DataError("not a datagen folder (no config.json)", where=str(out))
     from gsr_sym._io import read_json
 
-    data = read_json(cfg, error=DataError)
+    data = read_json(cfg, cap=1 << 20, error=DataError)
+    if not isinstance(data, dict):
+        raise DataError(f"malformed config: expected a JSON object, got {type(data).__name__}", where=shown(str(cfg)))
     try:
         return SetPlan(**data)
     except TypeError as exc:
-        raise DataError(f"malformed config: {exc}", where=str(cfg)) from None
+        raise DataError(f"malformed config: {shown(str(exc))}", where=shown(str(cfg))) from None
+    except DataError as exc:
+        raise DataError(f"malformed config: {exc.message}", where=f"{shown(str(cfg))}: {exc.where}") from None
 
 
 def _sha(path: Path) -> str:
@@ -167,9 +189,11 @@ def shard_done(out: Path, i: int) -> bool:
     m, s = meta_path(out, i), shard_path(out, i)
     if not (m.is_file() and s.is_file()):
         return False
+    from gsr_sym._io import read_json
+
     try:
-        return json.loads(m.read_text(encoding="utf-8"))["sha256"] == _sha(s)
-    except (ValueError, KeyError):
+        return read_json(m, cap=64 << 20, error=DataError)["sha256"] == _sha(s)
+    except (DataError, ValueError, KeyError, TypeError):
         return False
 
 

@@ -25,7 +25,7 @@ rewards with their weights in ``[rewards]``.  See ``configs/`` and docs/training
 from __future__ import annotations
 
 import dataclasses
-import tomllib
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
@@ -170,27 +170,105 @@ class GRPOConfig:
 T = TypeVar("T")
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check_value(kind: str, value: Any, where: str) -> Any:
+    """``value`` checked against a field's annotation (as written: ``int``, ``float | None``,
+    ``tuple[str, ...]``, ``dict[str, float]`` …): the right type, finite; lists become tuples."""
+    from gsr_sym.errors import shown
+
+    def bad(what: str) -> TrainError:
+        return TrainError(f"expected {what}, got {shown(repr(value), 80)}", where=where)
+
+    kind = kind.replace(" ", "")
+    if kind.endswith("|None"):
+        if value is None:
+            return None
+        kind = kind[:-5]
+    if kind == "str":
+        if not isinstance(value, str):
+            raise bad("a string")
+        return value
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise bad("true or false")
+        return value
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise bad("a whole number")
+        if abs(value) > 10**15:
+            raise bad("a whole number of at most 15 digits")
+        return value
+    if kind == "float":
+        if not _is_number(value):
+            raise bad("a finite number")
+        return float(value)
+    if kind == "tuple[str,...]":
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise bad("a list of strings")
+        return tuple(value)
+    if kind == "dict[str,float]":
+        if not isinstance(value, dict) or not all(_is_number(x) for x in value.values()):
+            raise bad("a table of finite numbers")
+        return {k: float(x) for k, x in value.items()}
+    return value
+
+
+#: (dataclass, field) -> (low, high) bounds a number must lie within (both included)
+_RANGES: dict[tuple[str, str], tuple[float, float]] = {
+    **{(c, k): (1, 10**9) for c in ("TrainSpec", "GRPOSpec") for k in
+       ("batch_size", "grad_accum", "logging_steps", "save_steps", "save_total_limit", "threads")},
+    ("TrainSpec", "max_length"): (1, 10**7), ("TrainSpec", "epochs"): (0, 10**6),
+    **{(c, k): (0, 1) for c in ("TrainSpec", "GRPOSpec") for k in ("warmup_ratio",)},
+    **{(c, k): (0, 10) for c in ("TrainSpec", "GRPOSpec") for k in ("learning_rate",)},
+    ("TrainSpec", "weight_decay"): (0, 10), ("GRPOSpec", "max_steps"): (1, 10**9),
+    ("GRPOSpec", "num_generations"): (1, 10**6), ("GRPOSpec", "max_prompt_length"): (1, 10**7),
+    ("GRPOSpec", "max_completion_length"): (1, 10**7), ("GRPOSpec", "temperature"): (0, 100),
+    ("GRPOSpec", "beta"): (0, 10**6),
+    **{("ScratchModel", k): (1, 10**6) for k in ("hidden_size", "layers", "heads", "kv_heads", "intermediate_size",
+                                               "vocab_size", "max_position")},
+    ("LoraSpec", "r"): (1, 10**5), ("LoraSpec", "alpha"): (0, 10**6), ("LoraSpec", "dropout"): (0, 1),
+    ("DataSpec", "max_samples"): (1, 10**12), ("GRPOConfig", "eval_samples"): (0, 10**9),
+    **{(c, "seed"): (0, 2**32 - 1) for c in ("TrainSpec", "GRPOSpec", "DataSpec")},
+}
+
+
 def _build(cls: type[T], table: Any, where: str) -> T:
+    from gsr_sym.errors import shown
+
     if not isinstance(table, dict):
-        raise TrainError(f"expected a table, got {type(table).__name__}", where=where)
+        raise TrainError(f"expected a table, got {type(table).__name__}", where=where.removesuffix(": "))
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     kwargs: dict[str, Any] = {}
     for key, value in table.items():
         if key not in fields:
-            raise TrainError(f"unknown key '{key}'{did_you_mean(key, fields)}; known: {', '.join(fields)}",
-                             where=where)
+            raise TrainError(f"unknown key '{shown(key, 60)}'{did_you_mean(key, fields)}; known: {', '.join(fields)}",
+                             where=where.removesuffix(": "))
         f = fields[key]
         sub = _NESTED.get((cls, key))
+        here = f"{where}{key}" if where.endswith(": ") else f"{where}.{key}"
         if sub is not None:
-            kwargs[key] = _build(sub, value, f"{where}.{key}")
-        elif isinstance(value, list):
-            kwargs[key] = tuple(value)
+            if value is None and "None" in str(f.type):
+                kwargs[key] = None
+            else:
+                kwargs[key] = _build(sub, value, here)
+            continue
+        if key == "target_modules" and isinstance(value, list):  # peft takes a list of module names too
+            value = _check_value("tuple[str, ...]", value, here)
         else:
-            kwargs[key] = value
+            value = _check_value(str(f.type), value, here)
+        bounds = _RANGES.get((cls.__name__, key))
+        if bounds is not None and value is not None and not bounds[0] <= value <= bounds[1]:
+            raise TrainError(f"must be from {bounds[0]:g} to {bounds[1]:g}, got {value!r}", where=here)
+        if (cls.__name__, key) == ("TrainSpec", "max_steps") and not (value == -1 or 1 <= value <= 10**9):
+            raise TrainError(f"must be -1 (train for 'epochs') or from 1 to 1e9, got {value!r}", where=here)
+        kwargs[key] = value
     try:
         return cls(**kwargs)
-    except TypeError as exc:
-        raise TrainError(str(exc), where=where) from None
+    except (TypeError, ValueError) as exc:
+        raise TrainError(shown(str(exc)), where=where.removesuffix(": ")) from None
 
 
 _NESTED: dict[tuple[type, str], type] = {
@@ -200,26 +278,31 @@ _NESTED: dict[tuple[type, str], type] = {
 }
 
 
+#: the largest config file read (bytes)
+MAX_CONFIG_BYTES = 1 << 20
+
+
 def _read(path: str | Path) -> dict[str, Any]:
-    p = Path(path)
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise TrainError(f"cannot read the config: {exc.strerror}", where=str(p)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise TrainError(f"not TOML: {exc}", where=str(p)) from None
+    """The table of a config file: through the bounded reader (regular files only, 1 MB), UTF-8, TOML."""
+    from gsr_sym._io import read_toml
+
+    return read_toml(path, cap=MAX_CONFIG_BYTES, error=TrainError)
 
 
 def load_sft(path: str | Path, **overrides: Any) -> SFTConfig:
     """The SFT config of a TOML file; ``overrides`` replace top-level keys (``out=…``)."""
+    from gsr_sym.errors import shown
+
     table = _read(path) | overrides
-    return _build(SFTConfig, table, str(path))
+    return _build(SFTConfig, table, shown(str(path)) + ": ")
 
 
 def load_grpo(path: str | Path, **overrides: Any) -> GRPOConfig:
     """The GRPO config of a TOML file; ``overrides`` replace top-level keys."""
+    from gsr_sym.errors import shown
+
     table = _read(path) | overrides
-    return _build(GRPOConfig, table, str(path))
+    return _build(GRPOConfig, table, shown(str(path)) + ": ")
 
 
 def to_dict(cfg: Any) -> dict[str, Any]:

@@ -9,7 +9,6 @@ system and user turns, and ``scene`` and ``goal`` are the columns the reward fun
 
 from __future__ import annotations
 
-import json
 import math
 import random
 from collections.abc import Iterator
@@ -26,11 +25,26 @@ def _rows(folder: str | Path) -> Iterator[dict[str, Any]]:
         root.glob("*.jsonl"))
     if not shards:
         raise TrainError("no data-engine shards here (run 'gsr-sym datagen --out DIR' first)", where=str(root))
+    from gsr_sym._io import decode, iter_lines, loads_json
+    from gsr_sym.errors import shown
+
     for shard in shards:
-        with open(shard, encoding="utf-8") as f:
-            for line in f:
-                if line.strip():
-                    yield json.loads(line)
+        name = shown(str(shard))
+        for lineno, line in iter_lines(shard, error=TrainError):
+            if not line.strip():
+                continue
+            where = f"{name}:{lineno}"
+            row = loads_json(decode(line, where=where, error=TrainError), where=where, error=TrainError)
+            if not isinstance(row, dict):
+                raise TrainError(f"a sample is a JSON object, got {type(row).__name__}", where=where)
+            msgs = row.get("messages")
+            if not isinstance(msgs, list) or len(msgs) < 2 or not all(isinstance(m, dict) and isinstance(m.get("role"), str)
+                                                     and isinstance(m.get("content"), str) for m in msgs):
+                raise TrainError("messages must be a list of two or more {role, content} objects with string values",
+                                 where=f"{where}: messages")
+            if not isinstance(row.get("id"), str):
+                raise TrainError("a sample needs a string id", where=f"{where}: id")
+            yield row
 
 
 def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...] | None = None,
@@ -130,6 +144,9 @@ def grpo_records(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for r in rows:
         if r.get("kind") != "planning" or not r.get("goal"):
             continue
+        if not isinstance(r.get("scene"), str) or not isinstance(r.get("goal"), str):
+            raise TrainError("a planning row needs its scene (JSON text) and goal (a formula) as strings",
+                             where=f"data: sample {str(r.get('id'))[:80]}")
         out.append({"prompt": r["messages"][:-1], "scene": r["scene"], "goal": r["goal"],
                     "answer": r["messages"][-1]["content"]})
     if not out:
