@@ -213,9 +213,12 @@ def test_runner_writes_results_reproducibly_and_resumes(tmp_path):
     s2 = run_bench("random", tasks, trials=2, out=tmp_path / "b", workers=1, progress=False, max_steps=15)
     assert s1 == s2
     assert (tmp_path / "a" / "episodes.jsonl").read_bytes() == (tmp_path / "b" / "episodes.jsonl").read_bytes()
-    # an interrupted run: keep only the first two finished episodes, then resume
+    # a finished run leaves no partial file; an interrupted one: only two episodes logged, then resume
     partial = tmp_path / "b" / "episodes.partial.jsonl"
-    partial.write_text("".join(partial.read_text().splitlines(keepends=True)[:2]) + '{"task": "cut-off')
+    assert not partial.exists() and not (tmp_path / "a" / "episodes.partial.jsonl").exists()
+    final = tmp_path / "b" / "episodes.jsonl"
+    partial.write_text("".join(final.read_text().splitlines(keepends=True)[:2]) + '{"task": "cut-off')
+    final.unlink()
     s3 = run_bench("random", tasks, trials=2, out=tmp_path / "b", workers=1, progress=False, max_steps=15)
     assert s3 == s1
     assert len((tmp_path / "b" / "episodes.jsonl").read_text().splitlines()) == 6

@@ -13,7 +13,10 @@ END or the step budget.  Task Progress of an episode is its progress when it
 ends; success means the goal holds then.  Re-running with the same seeds
 gives the same numbers.  Finished episodes are appended to
 ``episodes.partial.jsonl`` as they come, so an interrupted run resumes where
-it stopped (``resume=True``, the default).
+it stopped (``resume=True``, the default); a finished run removes it (its episodes are all in
+``episodes.jsonl``, which a rerun with the same settings resumes from).  Every file read back
+(settings, episodes) goes through the bounded reader, and a line that does not read back (cut
+by an interrupt, or edited) is run again.
 """
 
 from __future__ import annotations
@@ -116,15 +119,14 @@ def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequ
     if physics:
         settings["physics"] = True
     settings_path = out / "settings.json"
-    if resume and partial.is_file() and settings_path.is_file() and json.loads(settings_path.read_text()) == settings:
-        for line in partial.read_text(encoding="utf-8").splitlines():
-            try:
-                ep = Episode.from_dict(json.loads(line))
-            except (json.JSONDecodeError, KeyError):
-                continue  # a line cut by an interrupt
-            done[ep.key()] = ep
-    else:
-        partial.write_text("")
+    final = out / "episodes.jsonl"
+    if resume and _same_settings(settings_path, settings):
+        for source in (final, partial):
+            for ep in _read_episodes(source):
+                done[ep.key()] = ep
+    with open(partial, "w", encoding="utf-8") as log:  # what is done so far, then each episode as it ends
+        for ep in done.values():
+            log.write(json.dumps(ep.to_dict()) + "\n")
     write_atomic(settings_path, json.dumps(settings, indent=1) + "\n")
     todo = [(t, k, r, policy, base_seed, max_steps) + ((True,) if physics else ()) for r in noise for t in tasks
             for k in range(trials) if (r, t, k) not in done]
@@ -154,7 +156,7 @@ def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequ
                     raise
     bar.close()
     episodes = [done[k] for k in sorted(done)]
-    write_atomic(out / "episodes.jsonl", "".join(json.dumps(e.to_dict()) + "\n" for e in episodes))
+    write_atomic(final, "".join(json.dumps(e.to_dict()) + "\n" for e in episodes))
     summary = summarize(episodes, settings)
     write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
     write_atomic(out / "table.md", markdown_tables(summary))
@@ -162,7 +164,38 @@ def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequ
         bar_chart(summary, out / "tp.png")
     except ImportError:
         pass
+    partial.unlink(missing_ok=True)  # every episode is in episodes.jsonl now
     return summary
+
+
+def _same_settings(path: Path, settings: dict[str, Any]) -> bool:
+    from gsr_sym._io import read_json
+    from gsr_sym.errors import GsrError
+
+    try:
+        return os.path.lexists(path) and read_json(path, cap=1 << 20) == settings
+    except GsrError:
+        return False
+
+
+def _read_episodes(path: Path) -> list[Episode]:
+    """The episodes of a results file that read back whole (bounded reads; others are skipped)."""
+    from gsr_sym._io import decode, iter_lines, loads_json
+    from gsr_sym.errors import GsrError
+
+    if not path.is_file():
+        return []
+    out = []
+    try:
+        for _, line in iter_lines(path):
+            try:
+                ep = Episode.from_dict(loads_json(decode(line, where=""), where=""))
+            except (GsrError, KeyError, TypeError, ValueError, AttributeError, IndexError):
+                continue  # a line cut by an interrupt
+            out.append(ep)
+    except GsrError:
+        return out
+    return out
 
 
 def summarize(episodes: Sequence[Episode], settings: dict[str, Any]) -> dict[str, Any]:

@@ -292,16 +292,37 @@ def _check(args: argparse.Namespace) -> int:
     from gsr_sym.scene_graph import clean, read_json
 
     graph, rep = clean(read_json(args.scene), source=args.scene)
-    with _naming(args.scene):
-        compile_graph(graph, args.domain)
+    with _naming(args.scene, graph, args.domain):
+        problem = compile_graph(graph, args.domain)
+    floating = unsupported_movables(graph, problem)
     for label, items in (("flipped to the canonical direction", rep.flipped), ("duplicate edges", rep.duplicates),
                          ("edges naming undeclared nodes (dropped)", rep.dangling),
-                         ("isolated nodes (no edge)", rep.isolated)):
+                         ("isolated nodes (no edge)", rep.isolated),
+                         ("movable objects standing on nothing (no ontop or inside edge: pick cannot take them)",
+                          floating)):
         for item in items:
-            print(f"{label}: {item}")
-    print(f"{len(graph.nodes)} nodes, {len(graph.edges)} edges: "
-          + ("clean" if not rep.changed else "cleaning changed the graph"))
-    return EXIT_FAIL if rep.changed else EXIT_OK
+            print(f"{label}: {_safe(str(item), width=300)}")
+    verdict = ("cleaning changed the graph" if rep.changed else
+               f"not clean: {len(floating)} movable object(s) on nothing" if floating else "clean")
+    print(f"{len(graph.nodes)} nodes, {len(graph.edges)} edges: {verdict}")
+    return EXIT_FAIL if rep.changed or floating else EXIT_OK
+
+
+def unsupported_movables(graph, problem) -> list[str]:
+    """The ids of movable objects that are on nothing: no ``ontop``/``inside`` edge, not held, not
+    a part of another node (a drawer of a cabinet).  The verifier cannot pick them up; the
+    physics has nowhere to put them."""
+    placed = {e.source for e in graph.edges if e.relation in ("ontop", "inside")}
+    parts = {p for n in graph.nodes for p in (n.parts or ())}
+    d = problem.domain
+    out = []
+    for n in graph.nodes:
+        if n.id in placed or n.id in parts or n.id == graph.holding:
+            continue
+        typ = problem.objects.get(problem.ids.get(n.id, n.id))
+        if typ is not None and d.is_subtype(typ, "movable"):
+            out.append(n.id)
+    return out
 
 
 def _schema(args: argparse.Namespace) -> int:

@@ -18,7 +18,10 @@ following Gymnasium's contract to the letter.
   preconditions, ΔSG, progress), ``progress``, ``success`` (goal holds),
   ``valid`` and ``steps``.
 
-An invalid action leaves the true state unchanged and counts as a step.
+An invalid action leaves the true state unchanged and counts as a step.  Once an episode has
+ended (terminated or truncated), ``step`` is refused with :class:`EpisodeOver` (a
+``gymnasium.error.ResetNeeded`` and a :class:`~gsr_sym.errors.GsrError`) and the state stays as it
+was: call ``reset`` first.
 
 With ``physics=True`` (needs the ``sim`` extra) the scene is built in pybullet at ``reset``; a
 valid action is executed there (:mod:`gsr_sym.sim`), and the state is the one re-extracted from the
@@ -36,6 +39,7 @@ from typing import Any
 import gymnasium as gym
 from gymnasium import spaces
 
+from gsr_sym.errors import GsrError
 from gsr_sym.tasks.generate import Task
 from gsr_sym.env.noise import Observation, observe
 from gsr_sym.pddl.formula import holds
@@ -43,6 +47,10 @@ from gsr_sym.verify import Verifier
 
 _CHARSET = frozenset(string.printable)
 MAX_TEXT = 1 << 16
+
+
+class EpisodeOver(GsrError, gym.error.ResetNeeded):
+    """A step after the episode ended (END was said, or the step budget ran out): reset first."""
 
 
 def step_budget(optimal_length: int | None, default: int = 100) -> int:
@@ -79,6 +87,7 @@ class GSREnv(gym.Env):
         self._seen: set = set(self._state)
         self._steps = 0
         self._progress = 0.0
+        self._over = False
         self._noise_rng = random.Random(0)
         self._last: Observation | None = None
         self.physics = physics
@@ -114,6 +123,7 @@ class GSREnv(gym.Env):
             self._state = self._sim.state
         self._seen = set(self._state)
         self._steps = 0
+        self._over = False
         self._progress = self.verifier.score(self._state)[0]
         obs, view = self._observe()
         self._last = view
@@ -127,6 +137,9 @@ class GSREnv(gym.Env):
         return goal is not None and holds(goal, self._state)
 
     def step(self, action: str | dict):
+        if self._over:
+            raise EpisodeOver(f"the episode ended after {self._steps} step(s); call reset() before step()",
+                              where=f"task {self.task.id}")
         res = self.verifier.step(self._state, action, index=self._steps, seen=self._seen)
         physics = None
         if self._sim is not None and res.report.valid and res.report.action is not None:
@@ -140,6 +153,7 @@ class GSREnv(gym.Env):
         self._progress = progress
         terminated = res.report.command == "END"  # a correct or a premature END
         truncated = not terminated and self._steps >= self.max_steps
+        self._over = terminated or truncated
         obs, view = self._observe()
         self._last = view
         info = {"report": res.report.to_dict(), "valid": res.report.valid, "progress": progress,
