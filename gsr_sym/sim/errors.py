@@ -22,3 +22,11 @@ def require_sim() -> None:
     missing = [m for m in ("pybullet", "ompl", "numpy") if importlib.util.find_spec(m) is None]
     if missing:
         raise SimUnavailable(f"the physics layer needs {', '.join(missing)}: {INSTALL_HINT}")
+
+
+class SkillError(SimError):
+    """A skill cannot be grounded in the current poses; ``cause`` names why (``no_room``, ...)."""
+
+    def __init__(self, cause: str, message: str, **kw) -> None:
+        super().__init__(message, **kw)
+        self.cause = cause

@@ -80,7 +80,7 @@ def extract(world: World, thresholds: Thresholds = DEFAULT) -> SceneGraph:
     kinds = world.kinds
     boxes = {nid: world.aabb(nid) for nid in world.bodies}
     holding = None
-    if world.grasp is not None and world.fingers() < th.gripper_max:
+    if world.grasp is not None and world.grasp.link < 0 and world.fingers() < th.gripper_max:
         holding = world.grasp.node
     containers = [nid for nid in world.bodies if kinds[nid] in ("box", "container", "drawer")]
     supports = [nid for nid in world.bodies if kinds[nid] not in ("drawer", "part")]

@@ -24,6 +24,7 @@ Config = tuple[float, ...]
 #: Panda link pairs that touch in every configuration (hand and fingers, link 7 and the hand).
 ALWAYS_TOUCHING = frozenset({(6, 8), (7, 9), (7, 10), (8, 9), (8, 10), (9, 10), (7, 8), (6, 9), (6, 10), (5, 7)})
 PENETRATION = 0.001   # m: deeper contact is a collision
+NEAR_START = 0.15     # rad: how far from its start a motion may still touch what it started touching
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,6 +59,9 @@ def quat_angle(a: Sequence[float], b: Sequence[float]) -> float:
 def solve_ik(world: World, pos: Sequence[float], orn: Sequence[float], *, rest: Config | None = None,
              refine: int = 3, pos_tol: float = 1e-3, rot_tol: float = 0.01) -> IKResult:
     """Joint angles putting the grasp frame at (pos, orn), or ``q=None``; the arm is left as it was."""
+    if not world._thinking:
+        with world.thinking():
+            return solve_ik(world, pos, orn, rest=rest, refine=refine, pos_tol=pos_tol, rot_tol=rot_tol)
     p = world.p
     t0 = time.perf_counter()
     saved = world.arm()
@@ -113,11 +117,16 @@ class Checker:
 
     world: World
     allowed: frozenset[int] = frozenset()      # bodies the robot and the held object may touch
+    start_contacts: frozenset[int] = frozenset()  # bodies touched at the start: allowed near ``start`` only
+    start: Config | None = None
     checks: int = 0
     seconds: float = 0.0
     last: list[str] = field(default_factory=list)
 
     def valid(self, q: Config) -> bool:
+        if not self.world._thinking:
+            with self.world.thinking():
+                return self.valid(q)
         t0 = time.perf_counter()
         w = self.world
         p = w.p
@@ -126,6 +135,9 @@ class Checker:
         held = w.grasp.body if w.grasp is not None else None
         ok = True
         self.last = []
+        allowed = self.allowed
+        if self.start_contacts and self.start is not None and max(abs(a - b) for a, b in zip(q, self.start)) < NEAR_START:
+            allowed = allowed | self.start_contacts
         for c in p.getContactPoints(bodyA=w.robot):
             if c[8] > -PENETRATION:
                 continue
@@ -134,14 +146,14 @@ class Checker:
                 pair = (min(c[3], c[4]), max(c[3], c[4]))
                 if pair in ALWAYS_TOUCHING or abs(c[3] - c[4]) <= 1:
                     continue
-            elif other == held or other in self.allowed:
+            elif other == held or other in allowed:
                 continue
             ok = False
             self.last.append(f"robot link {c[3]} - body {other} link {c[4]} ({c[8] * 1000:.1f} mm)")
             break
         if ok and held is not None:
             for c in p.getContactPoints(bodyA=held):
-                if c[8] > -PENETRATION or c[2] in (w.robot, held) or c[2] in self.allowed:
+                if c[8] > -PENETRATION or c[2] in (w.robot, held) or c[2] in allowed:
                     continue
                 ok = False
                 self.last.append(f"held - body {c[2]}")
@@ -179,6 +191,10 @@ def plan_free(world: World, start: Config, goal: Config, checker: Checker, *, se
     seeded run plans the same path on a busy machine; ``time_cap`` seconds is only a safety net).
     Before RRT*, two straight lines through one of the ``via`` configurations are tried (a wrist
     flip between a top-down and a level hand goes through its rest pose)."""
+    if not world._thinking:
+        with world.thinking():
+            return plan_free(world, start, goal, checker, seed=seed, max_iterations=max_iterations,
+                             cost_slack=cost_slack, after_first=after_first, time_cap=time_cap, via=via)
     t0 = time.perf_counter()
     checks0 = checker.checks
     if checker.segment(start, goal):
@@ -256,9 +272,190 @@ def densify(path: Sequence[Config], step: float = 0.03) -> list[Config]:
     return out
 
 
-def execute(world: World, path: Sequence[Config], *, step: float = 0.03, sim_per_point: int = 1) -> None:
-    """Drive the arm along ``path`` (kinematically: the joints are set, the world steps, the held
-    object follows its constraint)."""
-    for q in densify(path, step):
-        world.set_arm(q)
-        world.step(sim_per_point)
+def execute(world: World, path: Sequence[Config], *, speed: float | None = None, watch=None) -> float:
+    """Drive the arm along ``path`` by joint position control, stepping the simulation (see
+    :meth:`World.track`); returns the largest joint tracking error (rad)."""
+    kw = {"speed": speed} if speed is not None else {}
+    return world.track(path, watch=watch, **kw)
+
+
+# -- the mobile base ---------------------------------------------------------------------------
+
+BASE_RADIUS = 0.14    # m: the base's footprint (a column under the Panda's link 0) plus a margin
+BASE_CELL = 0.05      # m: grid of the 2D planner
+BASE_STEP = 0.03      # m: the path is collision-checked this often (the whole robot, arm tucked)
+
+BasePose = tuple[float, float, float, float]  # x, y, z (the lift), yaw
+
+
+def _yaw_diff(a: float, b: float) -> float:
+    return (b - a + math.pi) % (2 * math.pi) - math.pi
+
+
+def base_obstacles(world: World, z_top: float) -> list[tuple[float, float, float, float]]:
+    """Footprints (x0, y0, x1, y1) of the bodies the base's column (floor to ``z_top``) can hit."""
+    out = []
+    held = world.grasp.body if world.grasp is not None else None
+    ground = world.bodies.get(next((n for n, k in world.kinds.items() if k == "floor"), ""), None)
+    seen = set()
+    for nid, b in world.bodies.items():
+        if b in seen or b == held or b == ground or world.kinds.get(nid) == "floor":
+            continue
+        seen.add(b)
+        from gsr_sym.sim.world import body_aabb
+
+        lo, hi = body_aabb(world.p, b)
+        if lo[2] < z_top:
+            out.append((lo[0], lo[1], hi[0], hi[1]))
+    return out
+
+
+def _free_xy(x: float, y: float, obstacles, r: float = BASE_RADIUS) -> bool:
+    for x0, y0, x1, y1 in obstacles:
+        dx = max(x0 - x, 0.0, x - x1)
+        dy = max(y0 - y, 0.0, y - y1)
+        if dx * dx + dy * dy < r * r:
+            return False
+    return True
+
+
+def _line_free(a, b, obstacles) -> bool:
+    n = max(1, math.ceil(math.dist(a[:2], b[:2]) / (BASE_CELL / 2)))
+    return all(_free_xy(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n, obstacles) for k in range(n + 1))
+
+
+def plan_base(world: World, start: BasePose, goal: BasePose) -> tuple[list[BasePose], str]:
+    """A 2D path of the base (x, y; the lift and the yaw interpolated along it) around the
+    furniture footprints: the straight line when clear, else A* on a 5 cm grid, shortcut.
+    Returns ([], why) when there is none."""
+    import heapq
+
+    obstacles = base_obstacles(world, max(start[2], goal[2]) + 0.02)
+    for name, q in (("start", start), ("goal", goal)):
+        if not _free_xy(q[0], q[1], obstacles, BASE_RADIUS - 0.03):
+            return [], f"the base's {name} ({q[0]:.2f}, {q[1]:.2f}) is inside a footprint"
+    if _line_free(start, goal, obstacles):
+        xy = [start[:2], goal[:2]]
+    else:
+        xs = [v for o in obstacles for v in (o[0], o[2])] + [start[0], goal[0]]
+        ys = [v for o in obstacles for v in (o[1], o[3])] + [start[1], goal[1]]
+        x0, y0 = min(xs) - 0.6, min(ys) - 0.6
+        nx, ny = int((max(xs) + 0.6 - x0) / BASE_CELL) + 1, int((max(ys) + 0.6 - y0) / BASE_CELL) + 1
+        cell = lambda i, j: (x0 + i * BASE_CELL, y0 + j * BASE_CELL)  # noqa: E731
+        s = (round((start[0] - x0) / BASE_CELL), round((start[1] - y0) / BASE_CELL))
+        g = (round((goal[0] - x0) / BASE_CELL), round((goal[1] - y0) / BASE_CELL))
+        free: dict[tuple[int, int], bool] = {}
+
+        def ok(c):
+            if c in (s, g):
+                return True
+            if c not in free:
+                free[c] = 0 <= c[0] < nx and 0 <= c[1] < ny and _free_xy(*cell(*c), obstacles)
+            return free[c]
+
+        dist = {s: 0.0}
+        prev: dict = {}
+        heap = [(math.dist(s, g), s)]
+        found = False
+        while heap:
+            _, c = heapq.heappop(heap)
+            if c == g:
+                found = True
+                break
+            for di in (-1, 0, 1):
+                for dj in (-1, 0, 1):
+                    if di == dj == 0:
+                        continue
+                    n = (c[0] + di, c[1] + dj)
+                    if not ok(n):
+                        continue
+                    d = dist[c] + math.hypot(di, dj)
+                    if d < dist.get(n, 1e18):
+                        dist[n] = d
+                        prev[n] = c
+                        heapq.heappush(heap, (d + math.dist(n, g), n))
+        if not found:
+            return [], "no 2D path around the furniture"
+        cells = [g]
+        while cells[-1] != s:
+            cells.append(prev[cells[-1]])
+        pts = [start[:2]] + [cell(*c) for c in reversed(cells[1:-1])] + [goal[:2]]
+        xy = [pts[0]]
+        k = 0
+        while k < len(pts) - 1:  # shortcut: the farthest point in sight
+            j = len(pts) - 1
+            while j > k + 1 and not _line_free(pts[k], pts[j], obstacles):
+                j -= 1
+            xy.append(pts[j])
+            k = j
+    total = sum(math.dist(a, b) for a, b in zip(xy, xy[1:])) or 1.0
+    out: list[BasePose] = []
+    run = 0.0
+    dyaw = _yaw_diff(start[3], goal[3])
+    for a, b in zip(xy, xy[1:]):
+        n = max(1, math.ceil(math.dist(a, b) / BASE_STEP))
+        for k in range(0 if not out else 1, n + 1):
+            f = (run + math.dist(a, b) * k / n) / total
+            out.append((a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n,
+                        start[2] + (goal[2] - start[2]) * f, start[3] + dyaw * f))
+        run += math.dist(a, b)
+    if len(out) == 1:
+        out.append(goal)
+    # a lift or turn in place: checked in steps too
+    if math.dist(start[:2], goal[:2]) < 1e-6:
+        n = max(1, math.ceil(max(abs(goal[2] - start[2]) / BASE_STEP, abs(dyaw) / 0.1)))
+        out = [(start[0], start[1], start[2] + (goal[2] - start[2]) * k / n, start[3] + dyaw * k / n)
+               for k in range(n + 1)]
+    return out, "line" if len(xy) == 2 else f"a* ({len(xy) - 2} turns)"
+
+
+def check_base_path(world: World, path: Sequence[BasePose], checker: Checker) -> bool:
+    """The whole robot (its arm as it is, the held object) collision-free at every pose of ``path``."""
+    with world.thinking():
+        q = world.arm()
+        for x, y, z, yaw in path:
+            world.set_base((x, y, z), yaw)
+            if not checker.valid(q):
+                return False
+    return True
+
+
+BASE_SPEED = 0.5      # m/s (and rad/s for turning, per 0.3 m of reach)
+BASE_ACCEL = 1.0      # m/s^2
+
+
+def base_profile(path: Sequence[BasePose], dt: float = 1.0 / 240.0) -> list[BasePose]:
+    """The base's pose at every simulation step along ``path``: a trapezoidal speed profile
+    (``BASE_SPEED``, ``BASE_ACCEL``), so that a held object is carried without a jolt."""
+    def metric(a, b):
+        return max(math.dist(a[:2], b[:2]), abs(a[2] - b[2]), 0.3 * abs(b[3] - a[3]))
+
+    cum = [0.0]
+    for a, b in zip(path, path[1:]):
+        cum.append(cum[-1] + metric(a, b))
+    total = cum[-1]
+    if total <= 1e-9:
+        return [tuple(path[-1])]  # type: ignore[list-item]
+    v_peak = min(BASE_SPEED, math.sqrt(total * BASE_ACCEL))
+    t_acc = v_peak / BASE_ACCEL
+    d_acc = 0.5 * BASE_ACCEL * t_acc ** 2
+    t_total = 2 * t_acc + (total - 2 * d_acc) / v_peak
+    out: list[BasePose] = []
+    n = max(1, math.ceil(t_total / dt))
+    j = 0
+    for k in range(1, n + 1):
+        t = min(t_total, k * dt)
+        if t < t_acc:
+            s = 0.5 * BASE_ACCEL * t * t
+        elif t > t_total - t_acc:
+            r = t_total - t
+            s = total - 0.5 * BASE_ACCEL * r * r
+        else:
+            s = d_acc + v_peak * (t - t_acc)
+        while j < len(cum) - 2 and cum[j + 1] < s:
+            j += 1
+        seg = cum[j + 1] - cum[j]
+        f = 0.0 if seg <= 0 else min(1.0, max(0.0, (s - cum[j]) / seg))
+        a, b = path[j], path[j + 1]
+        out.append(tuple(x + (y - x) * f for x, y in zip(a, b)))  # type: ignore[arg-type]
+    return out

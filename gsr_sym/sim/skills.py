@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from gsr_sym.sim.errors import SimError
+from gsr_sym.sim.errors import SimError, SkillError
 from gsr_sym.sim.urdf import TRAY_WALL, drawer_handle, lid_tab
 from gsr_sym.sim.world import World, container_slots, footprint
 
@@ -49,6 +49,7 @@ class Waypoint:
     attach: str | None = None
     detach: bool = False
     joint: tuple[str, bool, float] | None = None  # (node, is_knob, target value)
+    handle: tuple[str, int, bool] | None = None   # grip a handle: (node, link, point-to-point pinch?)
     touch: frozenset[str] = frozenset()        # nodes the motion may touch
     yaws: tuple[float, ...] = ()               # alternative grasp yaws (free to a top-down pose)
     offset: tuple[float, float, float] | None = None  # a cartesian move relative to where the hand is
@@ -244,7 +245,7 @@ def free_spot(world: World, surface: str, obj: str, near: tuple[float, float]) -
             if best is None or d < best[0]:
                 best = (d, x, y)
     if best is None:
-        raise SimError(f"no free place on {surface} for {obj}")
+        raise SkillError("no_room", f"no free place on {surface} for {obj}")
     return best[1], best[2]
 
 
@@ -253,7 +254,7 @@ def place(world: World, target: str, relation: str) -> list[Waypoint]:
     p = world.p
     g = world.grasp
     if g is None:
-        raise SimError("place: the hand is empty")
+        raise SkillError("not_holding", "place: the hand is empty")
     obj = g.node
     below, hx, hy, height = _held_extent(world)
     _, eo = world.ee()
@@ -351,7 +352,7 @@ def _slot(world: World, container: str, *, exposed: bool = False) -> tuple[float
                 continue
         if all(abs(x - ox) > 0.06 or abs(y - oy) > 0.06 for ox, oy in contents):
             return x, y
-    raise SimError(f"no free slot in {container}")
+    raise SkillError("no_room", f"no free slot in {container}")
 
 
 def _handle_pose(world: World, node: str, knob: bool) -> tuple[Pose3, str]:
@@ -413,7 +414,7 @@ def articulate(world: World, node: str, *, knob: bool, target: float) -> list[Wa
             Waypoint("free", "prehandle", pose=pre, yaws=yaws,
                      probe=tuple(a - b for a, b in zip(pose[0], pre[0])) if yaws else None, probe_touch=touch),
             Waypoint("cartesian", "handle", pose=pose, touch=touch),
-            Waypoint("gripper", "grip", width=width, touch=touch),
+            Waypoint("gripper", "grip", width=width, handle=(node, art.link, art.role == "lid"), touch=touch),
             Waypoint("follow_joint", "follow", joint=(node, knob, target), touch=touch),
-            Waypoint("gripper", "ungrip", width=MAX_OPENING, touch=touch),
+            Waypoint("gripper", "ungrip", width=MAX_OPENING, detach=True, touch=touch),
             Waypoint("cartesian", "retreat", offset=back, touch=touch, optional=True)]

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 WALL = 0.01           # box and drawer wall thickness (m)
 PANEL = 0.02          # cabinet and appliance panel thickness (m)
-LID_OPEN = 1.75       # rad: a lid's angle when the box is open (a little past upright)
-LID_MAX = 2.2
+LID_OPEN = 1.60       # rad: a lid's angle when the box is open (past upright: it rests on its limit)
+LID_MAX = 1.64
 DRAWER_OPEN = 0.30    # m: a drawer's travel when open
 DRAWER_MAX = 0.33
-DOOR_OPEN = 1.40      # rad
+DOOR_OPEN = 1.20      # rad
 KNOB_ON = 1.20        # rad: a switch knob's angle when the appliance is on
 KNOB_MAX = 1.5708
 
@@ -51,12 +51,13 @@ def _link(name: str, mass: float, shapes: list[str], com: tuple[float, float, fl
             + "".join(shapes) + "</link>")
 
 
-def _joint(name: str, kind: str, parent: str, child: str, xyz: tuple, axis: tuple, lo: float, hi: float) -> str:
+def _joint(name: str, kind: str, parent: str, child: str, xyz: tuple, axis: tuple, lo: float, hi: float,
+           damping: float = 0.5) -> str:
     o = " ".join(f"{v:.4f}" for v in xyz)
     a = " ".join(f"{v:g}" for v in axis)
     return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
             f'<origin xyz="{o}"/><axis xyz="{a}"/><limit lower="{lo}" upper="{hi}" effort="50" velocity="2"/>'
-            f'<dynamics damping="0.5" friction="0.0"/></joint>')
+            f'<dynamics damping="{damping}" friction="0.0"/></joint>')
 
 
 def lid_tab(size: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -87,7 +88,8 @@ def box_urdf(size: tuple[float, float, float], rgba: tuple, *, lid: bool = True,
         lid_shapes = [_box((-sx / 2, 0, t / 2), (sx, sy, t), dark, "l0"),
                       _box((-sx - 0.02, 0, t / 2), (0.04, 0.03, t), (0.2, 0.2, 0.2, 1), "l1")]
         parts.append(_link("lid", 0.05, lid_shapes, (-sx / 2, 0, t / 2)))
-        parts.append(_joint("lid_hinge", "revolute", "body", "lid", (sx / 2, 0, sz / 2 - t), (0, 1, 0), 0.0, LID_MAX))
+        parts.append(_joint("lid_hinge", "revolute", "body", "lid", (sx / 2, 0, sz / 2 - t), (0, 1, 0), 0.0, LID_MAX,
+                            damping=0.02))
         joints = (JointSpec("lid_hinge", "lid", "lid", LID_OPEN),)
     return f'<robot name="box">{"".join(parts)}</robot>', joints
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import random
 import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,16 @@ ARM_JOINTS = tuple(range(7))
 FINGERS = (9, 10)
 EE_LINK = 11
 TIME_STEP = 1.0 / 240.0
+ARM_FORCE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)    # N m: the Panda's joint torque limits
+ARM_VEL = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)  # rad/s: its joint velocity limits
+ARM_SPEED = 0.5        # share of the velocity limits a path is timed at
+ARM_KP, ARM_KD = 0.5, 1.0
+FINGER_FORCE = 20.0    # N per finger (panda.urdf's effort limit)
+FINGER_SPEED = 0.2     # m/s (panda.urdf)
+MU = 0.9               # friction of items, boxes and finger pads
+PINCH_FORCE = 3.0      # N per finger: the light pinch of a lid's tab (it turns in the pads)
+SLIP_DIST = 0.015      # m: a held object this far from its grasp pose has slipped
+LOST_STEPS = 12        # steps without two-finger contact before a grasp is lost
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,6 +78,8 @@ class Grasp:
     constraint: int
     rel_pos: tuple[float, float, float]
     rel_orn: tuple[float, float, float, float]
+    link: int = -1          # the held link (-1: the body; a handle's link)
+    point: bool = False     # a point-to-point pinch (a lid's tab turns in the fingers)
 
 
 @dataclass
@@ -90,6 +103,9 @@ class World:
     base_pose: tuple[tuple[float, float, float], float] = ((0.0, -1.0, 0.7), 0.0)
     sim_steps: int = 0
     home: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # positions after building
+    grasp_lost: tuple[str, str] | None = None  # (cause, detail) of the last grasp that broke
+    _no_contact: int = 0
+    _thinking: bool = False
     _tmp: Any = field(default=None, repr=False)
 
     # -- basic access ----------------------------------------------------------
@@ -137,72 +153,192 @@ class World:
         return tuple(float(self.p.getJointState(self.robot, j)[0]) for j in ARM_JOINTS)
 
     def set_arm(self, q: tuple[float, ...] | list[float]) -> None:
-        """Set the arm's joints (and hold them there with stiff position motors)."""
+        """Put the arm at ``q`` without simulating (the scene's start, and the collision checks'
+        and IK's configurations inside :meth:`thinking`); the held object is put where the hand
+        would carry it.  Execution never calls this: it goes through :meth:`track`."""
         for j, v in zip(ARM_JOINTS, q):
             self.p.resetJointState(self.robot, j, float(v))
+        g = self.grasp
+        if g is not None and self._thinking:
+            pos, orn = self.ee()
+            wp, wo = self.p.multiplyTransforms(pos, orn, g.rel_pos, g.rel_orn)
+            if g.link < 0:
+                self.p.resetBasePositionAndOrientation(g.body, wp, wo)
+
+    def command_arm(self, q, qd=None) -> None:
+        """Position control of the arm's joints with the Panda's torque limits."""
+        kw = {"targetVelocities": [float(v) for v in qd]} if qd is not None else {}
         self.p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), self.p.POSITION_CONTROL,
-                                         targetPositions=[float(v) for v in q], forces=[400.0] * 7)
-        if self.grasp is not None:
-            self.carry()
+                                         targetPositions=[float(v) for v in q], forces=list(ARM_FORCE),
+                                         positionGains=[ARM_KP] * 7, velocityGains=[ARM_KD] * 7, **kw)
+
+    def track(self, path, *, speed: float = ARM_SPEED, settle_tol: float = 0.001,
+              watch=None) -> float:
+        """Drive the arm along the joint-space ``path`` by position control (the Panda's torque
+        limits, at most ``speed`` of each joint's velocity limit), stepping the simulation; returns
+        the largest joint tracking error (rad).  ``watch()`` is called every step; a true answer
+        stops the motion early (a collision, a lost grasp)."""
+        worst = 0.0
+        pts = list(path)
+        if not pts:
+            return 0.0
+        cur = self.arm()
+        for a, b in zip([cur] + pts[:-1], pts):
+            dur = max(abs(y - x) / (v * speed) for x, y, v in zip(a, b, ARM_VEL))
+            n = max(1, math.ceil(dur / TIME_STEP))
+            qd = [(y - x) / (n * TIME_STEP) for x, y in zip(a, b)]
+            for k in range(1, n + 1):
+                f = k / n
+                target = [x + (y - x) * f for x, y in zip(a, b)]
+                self.command_arm(target, qd)
+                self.step(1)
+                q = self.arm()
+                worst = max(worst, max(abs(u - v) for u, v in zip(q, target)))
+                if watch is not None and watch():
+                    self.command_arm(q)
+                    return worst
+        final = pts[-1]
+        self.command_arm(final)
+        for _ in range(240):
+            self.step(1)
+            if max(abs(u - v) for u, v in zip(self.arm(), final)) < settle_tol:
+                break
+            if watch is not None and watch():
+                break
+        return worst
+
+    @contextmanager
+    def thinking(self):
+        """Planning: IK and collision checks pose the arm (and the held object) without simulating;
+        on exit the physics is restored exactly (positions, velocities, contacts)."""
+        if self._thinking:
+            yield
+            return
+        sid = self.p.saveState()
+        self._thinking = True
+        try:
+            yield
+        finally:
+            self._thinking = False
+            self.p.restoreState(sid)
+            self.p.removeState(sid)
 
     def fingers(self) -> float:
         return sum(float(self.p.getJointState(self.robot, j)[0]) for j in FINGERS)
 
-    def set_fingers(self, width: float) -> None:
+    def set_fingers(self, width: float, *, steps: int = 0, force: float = FINGER_FORCE) -> None:
+        """Command the fingers to ``width`` (position control, the Panda hand's force and speed
+        limits); with ``steps`` the world steps until they stop (or ``steps`` have passed)."""
         w = min(max(width, 0.0), 0.08) / 2
         for j in FINGERS:
-            self.p.resetJointState(self.robot, j, w)
-            self.p.setJointMotorControl2(self.robot, j, self.p.POSITION_CONTROL, targetPosition=w, force=40)
+            self.p.setJointMotorControl2(self.robot, j, self.p.POSITION_CONTROL, targetPosition=w,
+                                         force=force, maxVelocity=FINGER_SPEED)
+        still = 0
+        last = self.fingers()
+        for _ in range(steps):
+            self.step(1)
+            now = self.fingers()
+            still = still + 1 if abs(now - last) < 2e-5 else 0
+            last = now
+            if still >= 5:
+                break
+
+    def finger_contacts(self, body: int, link: int | None = None) -> tuple[bool, bool]:
+        """Whether each finger touches ``body`` (``link`` of it)."""
+        out = []
+        for f in FINGERS:
+            cps = self.p.getContactPoints(bodyA=self.robot, bodyB=body, linkIndexA=f)
+            out.append(any(link is None or c[4] == link for c in cps))
+        return out[0], out[1]
 
     def ee(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         s = self.p.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True)
         return tuple(s[4]), tuple(s[5])
 
-    def carry(self) -> None:
-        """Put the held object at its recorded pose in the hand (the constraint holds it there)."""
-        g = self.grasp
-        if g is None:
-            return
-        pos, orn = self.ee()
-        wp, wo = self.p.multiplyTransforms(pos, orn, g.rel_pos, g.rel_orn)
-        self.p.resetBasePositionAndOrientation(g.body, wp, wo)
-        self.p.resetBaseVelocity(g.body, [0, 0, 0], [0, 0, 0])
-
     def set_base(self, position: tuple[float, float, float], yaw: float) -> None:
-        """Move the mobile base (the arm's joints and the held object come along)."""
+        """Put the mobile base at a pose without simulating (the start, and planning inside
+        :meth:`thinking`); execution moves it along a checked path (``Engine``)."""
         self.p.resetBasePositionAndOrientation(self.robot, position, self.p.getQuaternionFromEuler((0, 0, yaw)))
         self.base_pose = (tuple(position), yaw)  # type: ignore[assignment]
-        self.carry()
 
-    def attach(self, node: str) -> None:
-        """Hold ``node`` with a fixed constraint at its current pose relative to the hand."""
+    def grasp_node(self, node: str, *, link: int | None = None, point: bool = False,
+                   force: float = FINGER_FORCE) -> tuple[bool, str]:
+        """Hold ``node`` (or one link of its body) if both fingers touch it: a constraint at its
+        current pose in the hand, its force capped at what friction of the two pads can bear.
+        Returns (held, why)."""
         if self.grasp is not None:
             raise SimError(f"already holding {self.grasp.node}")
         body = self.bodies[node]
+        lk = -1 if link is None else link
+        l, r = self.finger_contacts(body, lk if link is not None else None)
+        if not (l and r):
+            return False, f"finger contact with {node}: left {'yes' if l else 'no'}, right {'yes' if r else 'no'}"
         hp, ho = self.ee()
-        op, oo = self.p.getBasePositionAndOrientation(body)
+        if lk >= 0:
+            s = self.p.getLinkState(body, lk, computeForwardKinematics=True)
+            op, oo = s[0], s[1]  # constraint frames are relative to a link's centre of mass
+        else:
+            op, oo = self.p.getBasePositionAndOrientation(body)
         ip, io = self.p.invertTransform(hp, ho)
         rp, ro = self.p.multiplyTransforms(ip, io, op, oo)
-        cid = self.p.createConstraint(self.robot, EE_LINK, body, -1, self.p.JOINT_FIXED, [0, 0, 0], rp, [0, 0, 0],
-                                      parentFrameOrientation=ro)
-        self.p.changeConstraint(cid, maxForce=500)
-        self.grasp = Grasp(node, body, cid, tuple(rp), tuple(ro))  # type: ignore[arg-type]
+        if point:
+            jp, jo = self.p.invertTransform(op, oo)
+            child_pivot, _ = self.p.multiplyTransforms(jp, jo, hp, ho)
+            cid = self.p.createConstraint(self.robot, EE_LINK, body, lk, self.p.JOINT_POINT2POINT, [0, 0, 0],
+                                          [0, 0, 0], child_pivot)
+        else:
+            cid = self.p.createConstraint(self.robot, EE_LINK, body, lk, self.p.JOINT_FIXED, [0, 0, 0], rp, [0, 0, 0],
+                                          parentFrameOrientation=ro)
+        self.p.changeConstraint(cid, maxForce=2 * MU * force)  # what the two pads' friction can bear
+        self.grasp = Grasp(node, body, cid, tuple(rp), tuple(ro), lk, point)  # type: ignore[arg-type]
+        self.grasp_lost = None
+        self._no_contact = 0
+        return True, f"held {node} (both fingers in contact)"
 
     def detach(self) -> str | None:
         g = self.grasp
         if g is None:
             return None
         self.p.removeConstraint(g.constraint)
-        self.p.resetBaseVelocity(g.body, [0, 0, 0], [0, 0, 0])
         self.grasp = None
         return g.node
+
+    def _watch_grasp(self) -> None:
+        """A held object is lost when a finger has not touched it for a while (``drop``) or it has
+        moved in the hand further than the pads' friction allows (``slip``)."""
+        g = self.grasp
+        if g is None:
+            return
+        l, r = self.finger_contacts(g.body, g.link if g.link >= 0 else None)
+        self._no_contact = 0 if (l and r) else self._no_contact + 1
+        hp, ho = self.ee()
+        if g.point:
+            s = self.p.getLinkState(g.body, g.link, computeForwardKinematics=True)
+            info = self.p.getConstraintInfo(g.constraint)
+            want, _ = self.p.multiplyTransforms(s[0], s[1], info[7], (0, 0, 0, 1))
+            off = math.dist(want, hp)
+        else:
+            want, _ = self.p.multiplyTransforms(hp, ho, g.rel_pos, g.rel_orn)
+            if g.link >= 0:
+                got = self.p.getLinkState(g.body, g.link, computeForwardKinematics=True)[0]
+            else:
+                got = self.p.getBasePositionAndOrientation(g.body)[0]
+            off = math.dist(want, got)
+        cause = None
+        if self._no_contact > LOST_STEPS:
+            cause = ("drop", f"{g.node}: no contact with both fingers for {self._no_contact} steps")
+        elif off > SLIP_DIST:
+            cause = ("slip", f"{g.node}: {off * 1000:.0f} mm from its grasp (the pads' friction force exceeded)")
+        if cause is not None:
+            self.detach()
+            self.grasp_lost = cause
 
     # -- simulation -------------------------------------------------------------
     def step(self, n: int = 1) -> None:
         for _ in range(n):
-            if self.grasp is not None:
-                self.carry()
             self.p.stepSimulation()
+            if self.grasp is not None:
+                self._watch_grasp()
         self.sim_steps += n
 
     def settle(self, steps: int = 120) -> None:
@@ -411,7 +547,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
             fixed.add(body)
         elif kind == "item":
             body = _solid(p, (sx, sy, sz), rgba, pos, mass=0.1)
-            p.changeDynamics(body, -1, lateralFriction=0.9)
+            p.changeDynamics(body, -1, lateralFriction=MU)
         else:
             if kind in ("box", "container"):
                 text, specs = urdf.box_urdf((sx, sy, sz), rgba, lid=cats[nid].openable)
@@ -449,7 +585,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
                     p.resetJointState(body, j, spec.open_value if is_open else 0.0)
                 hold_joint(p, art)
             if kind in ("box", "container"):
-                p.changeDynamics(body, -1, lateralFriction=0.9)
+                p.changeDynamics(body, -1, lateralFriction=MU)
         world.bodies[nid] = body
         world.links.setdefault(nid, -1)
 
@@ -457,6 +593,12 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     robot = p.loadURDF("franka_panda/panda.urdf", [0, -1.0, 0.7], useFixedBase=True,
                        flags=p.URDF_USE_SELF_COLLISION)
     world.robot = robot
+    # the Panda's link pairs that touch in every configuration (hand and fingers, link 7 and the
+    # hand, ...) do not collide with each other; every other pair does
+    from gsr_sym.sim.motion import ALWAYS_TOUCHING
+
+    for a, b in ALWAYS_TOUCHING:
+        p.setCollisionFilterPair(robot, robot, a, b, 0)
     lower, upper = [], []
     for j in ARM_JOINTS:
         info = p.getJointInfo(robot, j)
@@ -466,6 +608,10 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     for j, v in zip(ARM_JOINTS, PANDA_HOME):
         p.resetJointState(robot, j, v)
     world.set_arm(PANDA_HOME)
+    world.command_arm(PANDA_HOME)
+    for j in FINGERS:
+        p.resetJointState(robot, j, 0.04)
+        p.changeDynamics(robot, j, lateralFriction=MU)
     world.set_fingers(0.08)
     world.fixed = frozenset(fixed)
     world.set_base((0.0, -1.5, 0.7), math.pi / 2)
@@ -494,9 +640,16 @@ def _connect(factory: Any, mode: int) -> Any:
         os.close(saved)
 
 
-def hold_joint(p: Any, art: Articulation, force: float = 3.0) -> None:
-    """Joint friction: a zero-velocity motor with a small force keeps lids and drawers where they are."""
-    p.setJointMotorControl2(art.body, art.joint, p.VELOCITY_CONTROL, targetVelocity=0, force=force)
+#: joint friction (N or N m) of the passive articulated joints
+JOINT_FRICTION = {"drawer": 3.0, "lid": 0.05, "door": 1.0, "knob": 0.3}
+
+
+def hold_joint(p: Any, art: Articulation, force: float | None = None) -> None:
+    """Make the joint passive: pybullet's default velocity motor is replaced by one with a small
+    force and zero target velocity, which acts as Coulomb friction (the URDF adds damping); no
+    joint of the scene has a drive of its own."""
+    f = JOINT_FRICTION.get(art.role, 1.0) if force is None else force
+    p.setJointMotorControl2(art.body, art.joint, p.VELOCITY_CONTROL, targetVelocity=0, force=f)
 
 
 def _solid(p: Any, size: tuple[float, float, float], rgba: tuple, pos: list[float], *, mass: float) -> int:
