@@ -93,7 +93,8 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--instruction", help="the goal in words")
     pl.add_argument("--planner", default="fast-downward",
                     help="fast-downward (default), fast-downward-opt, pyperplan or pyperplan-opt")
-    pl.add_argument("--domain", default="gsr")
+    pl.add_argument("--domain", default=None,
+                    help="a name in domains/ or a path (default: inferred from the scene's categories, gsr first)")
     pl.add_argument("--timeout", type=_seconds, default=60.0,
                     help="seconds for the whole call: reading, grounding and search, any planner (default 60)")
     pl.add_argument("--commands", action="store_true", help="print only the commands, one per line")
@@ -373,12 +374,22 @@ def _plan(args: argparse.Namespace) -> int:
 
         check_output(args.out, folder=False, what="--out")
     graph = load(args.scene)
+    from gsr_sym.diagnose import diagnose, infer_domain
+
+    if args.domain is None:
+        args.domain = infer_domain(graph, where=args.scene)
 
     def work() -> PlanResult:
         with _naming(args.scene, graph, args.domain):
             problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction)
+            found = diagnose(problem)  # why not, in scene-graph words (docs/planners.md)
+            if found.unreachable:
+                return PlanResult(args.planner, "unsolvable", (), (), time.monotonic() - t0, found.message)
             left = max(0.5, args.timeout - (time.monotonic() - t0))
-            return solve(problem, args.planner, timeout=left)
+            res = solve(problem, args.planner, timeout=left)
+            if not res.solved and res.status != "timeout" and found.findings:
+                res = PlanResult(res.planner, res.status, (), (), res.seconds, found.message)
+            return res
 
     result = run_within(work, max(0.1, args.timeout - (time.monotonic() - t0)))
     if result is None:
@@ -415,8 +426,8 @@ def _noise_rates(text: str) -> list[float]:
         rates = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         raise GsrError(f"--noise takes rates like 0,0.05,0.1; got {text!r}") from None
-    if not rates or any(not 0.0 <= r <= 1.0 for r in rates):
-        raise GsrError(f"--noise rates must be in [0, 1]; got {text!r}")
+    if not rates or len(rates) > 100 or any(not 0.0 <= r <= 1.0 for r in rates):
+        raise GsrError(f"--noise takes 1 to 100 rates, each in [0, 1]; got {text!r}")
     return rates
 
 
@@ -426,7 +437,12 @@ def _bench(args: argparse.Namespace) -> int:
     from gsr_sym.policy.registry import make_policy
     from gsr_sym.bench.runner import run_bench
 
+    from gsr_sym._io import check_output
+
     noise = _noise_rates(args.noise)
+    if args.trials > 10_000 or (args.workers or 1) > 256:
+        raise GsrError(f"--trials is at most 10000 and --workers at most 256, got {args.trials} and {args.workers}")
+    check_output(args.out, folder=True, what="--out")
     make_policy(args.policy)  # check the name before starting workers
     if args.suite == "libero" or args.tasks:
         if args.suite != "libero" or not args.tasks:
@@ -462,6 +478,9 @@ def _baselines(args: argparse.Namespace) -> int:
     from gsr_sym.bench.baselines import markdown, run_baselines
     from gsr_sym.planning import PLANNERS, PlanningError
 
+    from gsr_sym._io import check_output
+
+    check_output(args.out, folder=False, what="--out")
     planners = tuple(p.strip() for p in args.planners.split(",") if p.strip())
     for p in planners:
         if p not in PLANNERS:
@@ -477,8 +496,10 @@ def _baselines(args: argparse.Namespace) -> int:
 
 def _generate(args: argparse.Namespace) -> int:
     if args.freeze:
+        from gsr_sym._io import check_output
         from gsr_sym.tasks.freeze import write_benchmark
 
+        check_output(args.freeze, folder=True, what="--freeze")
         files = write_benchmark(args.freeze)
         print(f"wrote {len(files)} files under {args.freeze}")
         return EXIT_OK
@@ -522,6 +543,9 @@ def _datagen(args: argparse.Namespace) -> int:
         return EXIT_OK if rep.ok else EXIT_FAIL
     if not args.out:
         raise GsrError("give --out DIR (or --check DIR)")
+    from gsr_sym._io import check_output
+
+    check_output(args.out, folder=True, what="--out")
     from gsr_sym.data.shards import DataError, SetPlan, load_plan, run
 
     shard = None
@@ -586,7 +610,11 @@ def _safe(message: str, *, lines: int = 40, width: int = 1000) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (errors become one ``error:`` line on stderr)."""
-    args = _parser().parse_args(argv)
+    raw = list(sys.argv[1:] if argv is None else argv)
+    if raw and raw[0] in _DELEGATED:  # their own parsers read every option, --help included
+        args = argparse.Namespace(command=raw[0], rest=raw[1:])
+    else:
+        args = _parser().parse_args(raw)
     try:
         return _COMMANDS[args.command](args)
     except GsrError as exc:
