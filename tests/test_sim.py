@@ -127,19 +127,68 @@ def test_a_failed_waypoint_names_its_cause(world):
     assert not log.success and log.cause == "no_skill" and "no lid" in log.waypoints[0].detail
 
 
-def test_drawer_lid_and_appliance_skills_drive_their_joints():
-    res = run_plan(_appliance_problem(), ["turn on microwave_1", "open microwave_1", "close microwave_1",
-                                          "turn off microwave_1"])
-    assert [s.agree for s in res.steps] == [True] * 4
-    assert all(s.action.success for s in res.steps)
-    follow = [w for w in res.steps[0].action.waypoints if w.kind == "follow_joint"]
-    assert follow and follow[0].ok and "microwave_1 at" in follow[0].detail
+def test_drawers_and_lids_are_opened_by_the_arm():
     task = load_task("sas-complex-00")  # top drawer open; items in a closed box
     res = run_plan(task.problem(), ["close cabinet_1_drawer_top", "open cabinet_1_drawer_middle", "open yellow_box"])
     assert [s.agree for s in res.steps] == [True, True, True], [s.differences for s in res.steps]
+    assert all(s.action.success for s in res.steps)
+    for s in res.steps:
+        follow = [w for w in s.action.waypoints if w.kind == "follow_joint"]
+        assert follow and follow[0].ok and "passive joint" in follow[0].detail and "tracking error" in follow[0].detail
+        err_mm = float(follow[0].detail.split("hand-handle tracking error ")[1].split(" mm")[0])
+        assert err_mm <= 15.0  # bounded: past the bound the grasp slips and the step fails
     g = res.final_graph
     assert "closed" in g.node("cabinet_1_drawer_top").states and "open" in g.node("cabinet_1_drawer_middle").states
     assert "open" in g.node("yellow_box").states
+
+
+def test_opening_fails_when_the_arm_does_not_move(monkeypatch):
+    """The joints have no drive of their own: with the arm held still during the follow, the drawer
+    stays shut and the step fails as joint_stuck."""
+    from gsr_sym.sim import engine as engine_mod
+
+    real = engine_mod.motion.execute
+
+    def frozen(world, path, *, speed=None, watch=None):
+        if speed == engine_mod.FOLLOW_SPEED:  # the follow: keep the arm where it is, let time pass
+            world.command_arm(world.arm())
+            world.step(len(path) * 20)
+            return 0.0
+        return real(world, path, speed=speed, watch=watch)
+
+    monkeypatch.setattr(engine_mod.motion, "execute", frozen)
+    task = load_task("sas-complex-00")
+    with build(task.graph, seed=0) as w:
+        log = Engine(w).execute("open", ("cabinet_1_drawer_bottom",), "open cabinet_1_drawer_bottom")
+        assert not log.success and log.cause == "joint_stuck", log.to_dict()
+        assert w.joint_value("cabinet_1_drawer_bottom") < 0.02
+        assert "closed" in extract(w).node("cabinet_1_drawer_bottom").states
+
+
+def test_articulated_joints_are_passive():
+    """No joint of the scene holds a position target of its own: pulled by its handle, a drawer slides."""
+    with build(load_task("sas-complex-00").graph, seed=0) as w:
+        art = w.joints["cabinet_1_drawer_bottom"]
+        q0 = w.joint_value("cabinet_1_drawer_bottom")
+        for _ in range(120):
+            w.p.applyExternalForce(art.body, art.link, [0, -20.0, 0], [0, 0, 0], w.p.LINK_FRAME)
+            w.step(1)
+        assert w.joint_value("cabinet_1_drawer_bottom") - q0 > 0.05
+
+
+def test_a_grasp_needs_two_fingers_and_breaks_when_they_let_go(world):
+    eng = Engine(world)
+    ok, why = world.grasp_node("blue_cube_1")  # the hand is nowhere near it
+    assert not ok and "left no" in why and world.grasp is None
+    log = eng.execute("pick", ("blue_cube_1", "table"), "pick blue_cube_1")
+    assert log.success, log.to_dict()
+    close = next(w for w in log.waypoints if w.name == "close")
+    assert "both fingers in contact" in close.detail
+    # open the fingers without letting go on purpose: the object drops and the grasp says why
+    world.set_fingers(0.08, steps=60)
+    world.step(30)
+    assert world.grasp is None and world.grasp_lost is not None and world.grasp_lost[0] == "drop"
+    assert extract(world).holding is None
 
 
 def test_plan_run_agrees_with_the_verifier_and_meets_the_goal():
@@ -151,6 +200,31 @@ def test_plan_run_agrees_with_the_verifier_and_meets_the_goal():
     assert all(s.executed and s.agree for s in res.steps), [s.differences for s in res.steps]
     assert str(res.final_graph.support_of("blue_mug_1")) == "blue_mug_1 inside cabinet_1_drawer_middle"
     assert res.agreement == 1.0
+
+
+def test_agreement_is_undefined_without_an_executed_step():
+    res = run_plan(load_task("sod-easy-00").problem(), ["place inside blue_box"])
+    assert not any(s.executed for s in res.steps)
+    assert res.agreement is None and res.to_dict()["agreement"] is None and res.failed_actions == ()
+
+
+def test_a_full_box_fails_as_no_room():
+    from gsr_sym.sim.errors import SkillError
+
+    task = load_task("sod-easy-00")
+    with build(task.graph, seed=0) as w:
+        eng = Engine(w)
+        assert eng.execute("pick", ("blue_cube_1", "table")).success
+        import gsr_sym.sim.skills as sk
+
+        real = sk.container_slots
+        try:
+            sk.container_slots = lambda *a, **k: []  # noqa: E731 - every slot taken
+            log = eng.execute("place-inside", ("blue_cube_1", "blue_box"))
+        finally:
+            sk.container_slots = real
+        assert not log.success and log.cause == "no_room", log.to_dict()
+        assert issubclass(SkillError, Exception)
 
 
 def test_an_invalid_step_is_not_executed_and_a_disagreement_is_reported():
@@ -211,6 +285,32 @@ def test_cli_errors_are_typed(monkeypatch, tmp_path):
 
     with pytest.raises(SimUnavailable, match=r"pip install 'gsr-sym\[sim\]'"):
         require_sim()
+
+
+def test_cli_out_onto_a_file_is_one_error_line_and_exit_2(tmp_path, capsys):
+    from gsr_sym.cli import main as top
+
+    f = tmp_path / "file"
+    f.write_text("x")
+    for out in (f, f / "sub"):
+        assert top(["sim", "run", "sod-easy-00", "--no-frames", "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error:") and "--out" in err[0]
+    assert f.read_text() == "x"
+
+
+def test_bench_physics_summary_tables_failures_by_cause():
+    from gsr_sym.bench.runner import Episode, markdown_tables, summarize
+
+    rep_ok = {"physics": {"agree": True, "execution": {"skill": "pick", "success": True, "cause": None}}}
+    rep_bad = {"physics": {"agree": True, "execution": {"skill": "open", "success": False, "cause": "joint_stuck"}}}
+    ep = Episode("sod-easy-00", "sod-easy", 0, 0.0, "p", 0.5, False, 2, True, None, (rep_ok, rep_bad, {}))
+    s = summarize([ep], {"policy": "p", "trials": 1, "noise": [0.0], "base_seed": 0, "tasks": 1, "physics": True})
+    assert s["physics"]["cells"]["sod-easy"]["executed"] == 2
+    assert s["physics"]["cells"]["sod-easy"]["success_rate"] == 0.5
+    assert s["physics"]["causes"]["joint_stuck"]["count"] == 1
+    text = markdown_tables(s)
+    assert "failed actions by cause" in text and "| joint_stuck | 1 | 1 | open 1 |" in text
 
 
 def test_importing_gsr_sym_sim_does_not_import_pybullet():

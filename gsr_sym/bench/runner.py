@@ -211,7 +211,56 @@ def summarize(episodes: Sequence[Episode], settings: dict[str, Any]) -> dict[str
                 "success_rate": round(statistics.fmean(1.0 if e.success else 0.0 for e in eps), 6),
                 "mean_steps": round(statistics.fmean(e.steps for e in eps), 6),
             }
-    return {"settings": settings, "cells": cells}
+    out = {"settings": settings, "cells": cells}
+    if settings.get("physics"):
+        out["physics"] = physics_summary(episodes)
+    return out
+
+
+def physics_summary(episodes: Sequence[Episode]) -> dict[str, Any]:
+    """Per cell and per failure cause: executed actions, how many succeeded, and ΔSG agreement
+    (None where no step was executed)."""
+    cells: dict[str, dict[str, Any]] = {}
+    causes: dict[str, dict[str, Any]] = {}
+    for e in episodes:
+        c = cells.setdefault(e.cell, {"executed": 0, "succeeded": 0, "agreed": 0})
+        for rep in e.reports:
+            phys = rep.get("physics") if isinstance(rep, dict) else None
+            if not phys:
+                continue
+            ex = phys.get("execution") or {}
+            c["executed"] += 1
+            c["succeeded"] += bool(ex.get("success"))
+            c["agreed"] += bool(phys.get("agree"))
+            if not ex.get("success"):
+                k = causes.setdefault(str(ex.get("cause")), {"count": 0, "agreed": 0, "skills": {}})
+                k["count"] += 1
+                k["agreed"] += bool(phys.get("agree"))
+                sk = str(ex.get("skill"))
+                k["skills"][sk] = k["skills"].get(sk, 0) + 1
+    for c in cells.values():
+        n = c["executed"]
+        c["success_rate"] = round(c["succeeded"] / n, 6) if n else None
+        c["agreement"] = round(c["agreed"] / n, 6) if n else None
+    return {"cells": cells, "causes": dict(sorted(causes.items(), key=lambda kv: -kv[1]["count"]))}
+
+
+def _physics_tables(phys: dict[str, Any]) -> list[str]:
+    pct = lambda v: "–" if v is None else f"{v:.1%}"  # noqa: E731
+    lines = ["## Physics: executed actions per cell", "",
+             "| cell | executed | succeeded | ΔSG agreement |", "|---|---:|---:|---:|"]
+    for cell in CELLS:
+        c = phys["cells"].get(cell)
+        if c:
+            lines.append(f"| {cell} | {c['executed']} | {pct(c['success_rate'])} | {pct(c['agreement'])} |")
+    lines += ["", "## Physics: failed actions by cause", ""]
+    if not phys["causes"]:
+        return lines + ["No executed action failed.", ""]
+    lines += ["| cause | failed actions | of which ΔSG still agreed | skills |", "|---|---:|---:|---|"]
+    for cause, k in phys["causes"].items():
+        sk = ", ".join(f"{s} {n}" for s, n in sorted(k["skills"].items()))
+        lines.append(f"| {cause} | {k['count']} | {k['agreed']} | {sk} |")
+    return lines + [""]
 
 
 def markdown_tables(summary: dict[str, Any]) -> str:
@@ -240,6 +289,8 @@ def markdown_tables(summary: dict[str, Any]) -> str:
                     row = " | ".join(f"{v['tp']:.3f}" if v else "–" for v in vals)
                     lines.append(f"| {_SUITE_TITLE[suite]} | {noise:.0%} | {row} |")
         lines.append("")
+    if summary.get("physics"):
+        lines += _physics_tables(summary["physics"])
     return "\n".join(lines)
 
 

@@ -9,8 +9,9 @@ re-extracts (Algorithm 1) and compares the observed ΔSG with the verifier's pre
 ``log.json`` (per step: the verifier's verdict, predicted and observed ΔSG, the execution log),
 ``frames/step-NNN.png`` (320x240, TinyRenderer) and ``run.gif``.
 
-Exit codes: 0 every executed step agreed with its prediction; 1 some did not (or the goal does not
-hold at the end); 2 bad input or the sim extra is missing.
+Exit codes: 0 every executed action succeeded and agreed with its prediction and the goal holds;
+1 otherwise (any failed action, even one whose ΔSG happened to agree); 2 bad input (an ``--out``
+onto a file or under one included, checked before any work) or the sim extra is missing.
 """
 
 from __future__ import annotations
@@ -61,6 +62,19 @@ def _load(spec: str):
     return spec, task.problem(), list(plan) + ["END"]
 
 
+def _check_out(out: Path) -> None:
+    """The run folder must be a folder (or not exist yet) with no file on its way."""
+    from gsr_sym.errors import GsrError
+
+    if out.exists() and not out.is_dir():
+        raise GsrError("is a file, not a folder", where=f"--out {out}")
+    for parent in out.parents:
+        if parent.exists() and not parent.is_dir():
+            raise GsrError(f"{parent} is a file, so no folder can be made under it", where=f"--out {out}")
+    if out.exists() and not os.access(out, os.W_OK | os.X_OK):
+        raise GsrError("is not writable", where=f"--out {out}")
+
+
 def _run(args: argparse.Namespace) -> int:
     from gsr_sym.sim.render import frame, save_gif
     from gsr_sym.sim.run import run_plan
@@ -68,8 +82,11 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.gui and not os.environ.get("DISPLAY"):
         raise SimError("--gui needs a display (DISPLAY is not set); leave it out to run headless")
+    if args.out is not None:
+        _check_out(Path(args.out))
     name, problem, plan = _load(args.plan)
     out = Path(args.out or Path("results") / "sim" / name)
+    _check_out(out)
     frames_dir = out / "frames"
     frames_dir.mkdir(parents=True, exist_ok=True)
     images = []
@@ -90,6 +107,8 @@ def _run(args: argparse.Namespace) -> int:
         save_gif(images, out / "run.gif")
     (out / "log.json").write_text(json.dumps({"name": name, "seed": args.seed, **res.to_dict()}, indent=1) + "\n",
                                   encoding="utf-8")
+    for d in res.initial_differences:  # what the physics could not build as the scene says
+        print(f"initial scene: {d}")
     for s in res.steps:
         text = " ".join(s.command.split())
         text = text if len(text) <= 44 else text[:43] + "…"
@@ -101,11 +120,14 @@ def _run(args: argparse.Namespace) -> int:
         verdict = "agree" if s.agree else "DISAGREE: " + "; ".join(s.differences)
         print(f"{s.index:>3}  {text:<44} {status:<10} {a.seconds if a else 0:5.2f} s  {verdict}")
     done = [s for s in res.steps if s.executed]
-    print(f"agreement {sum(1 for s in done if s.agree)}/{len(done)} steps; goal "
-          f"{'satisfied' if res.goal_satisfied else 'not satisfied' if res.goal_satisfied is False else 'none'}; "
+    failed = res.failed_actions
+    agreement = f"{sum(1 for s in done if s.agree)}/{len(done)} steps" if done else "undefined (no step executed)"
+    print(f"agreement {agreement}; failed actions {len(failed)}"
+          + (" (" + ", ".join(f"{s.index} {s.action.cause}" for s in failed) + ")" if failed else "")  # type: ignore[union-attr]
+          + f"; goal {'satisfied' if res.goal_satisfied else 'not satisfied' if res.goal_satisfied is False else 'none'}; "
           f"{res.seconds:.1f} s")
     print(f"run folder: {out}/ (log.json{', frames/, run.gif' if images else ''})")
-    ok = all(s.agree for s in done) and res.goal_satisfied is not False
+    ok = bool(done) and all(s.agree for s in done) and not failed and res.goal_satisfied is not False
     return 0 if ok else 1
 
 

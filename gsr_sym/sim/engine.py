@@ -47,7 +47,7 @@ CAUSES = {
     "slip": "the held object or handle moved in the hand past the pads' friction",
     "drop": "the held object lost contact with the fingers",
     "joint_stuck": "the hand's motion did not bring the joint to its target",
-    "not_released": "the object did not stay where it was put",
+    "misplaced": "the released object did not come to rest on or in its target",
 }
 
 
@@ -179,8 +179,26 @@ class Engine:
         if cause is None and w.grasp_lost is not None:
             cause = w.grasp_lost[0]
             logs.append(WaypointLog(len(logs), "settle", "settle", "-", 0.0, 0.0, False, w.grasp_lost[1]))
+        if cause is None and SKILLS.get(schema) in ("place_on", "place_inside") and len(args) > 1:
+            where = self._rests_on(args[0], args[1])
+            if where:
+                cause = "misplaced"
+                logs.append(WaypointLog(len(logs), "settle", "settle", "-", 0.0, 0.0, False, where))
         return ActionLog(command, SKILLS[schema], cause is None, cause, tuple(logs), w.sim_steps - steps0,
                          time.perf_counter() - t0, checker.checks, int(self.stats["ik_calls"] - ik0))
+
+    def _rests_on(self, obj: str, target: str) -> str:
+        """Why the released ``obj`` is not on or in ``target`` (its centre over the target's
+        footprint, its bottom no lower than the target's), or "" when it is."""
+        w = self.world
+        if obj not in w.bodies or target not in w.bodies:
+            return ""
+        lo, hi = w.aabb(obj)
+        tlo, thi = w.aabb(target)
+        cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+        if not (tlo[0] <= cx <= thi[0] and tlo[1] <= cy <= thi[1]) or lo[2] < tlo[2] - 0.01:
+            return f"{obj} came to rest at ({cx:.2f}, {cy:.2f}, {lo[2]:.2f}), not on or in {target}"
+        return ""
 
     def _recover(self, wp, checker, f, i, ts, logs) -> bool:
         """An optional retreat that cannot be done: half the distance, else a planned tuck."""
@@ -354,7 +372,7 @@ class Engine:
         if wp.detach:
             w.detach()
             w.set_fingers(wp.width or 0.0, steps=80)
-            w.step(30)
+            w.step(60)  # let it fall clear of the fingers before the hand moves
             return "-", 0.0, "released"
         if wp.attach or wp.handle:
             pinch = bool(wp.handle and wp.handle[2])

@@ -53,13 +53,21 @@ class RunResult:
     seconds: float
 
     @property
-    def agreement(self) -> float:
+    def agreement(self) -> float | None:
+        """Share of executed steps whose observed ΔSG is the predicted one; None (undefined) when
+        no step was executed."""
         done = [s for s in self.steps if s.executed]
-        return sum(1 for s in done if s.agree) / len(done) if done else 1.0
+        return sum(1 for s in done if s.agree) / len(done) if done else None
+
+    @property
+    def failed_actions(self) -> tuple["StepRecord", ...]:
+        """Executed steps whose action failed (whether or not the ΔSG happened to agree)."""
+        return tuple(s for s in self.steps if s.executed and s.action is not None and not s.action.success)
 
     def to_dict(self) -> dict[str, Any]:
         return {"steps": [s.to_dict() for s in self.steps], "initial_differences": list(self.initial_differences),
-                "agreement": self.agreement, "goal_satisfied": self.goal_satisfied,
+                "agreement": self.agreement, "failed_actions": len(self.failed_actions),
+                "goal_satisfied": self.goal_satisfied,
                 "seconds": round(self.seconds, 3)}
 
 
