@@ -42,13 +42,16 @@
     drawer lid compartment - part
     ;; categories of domains/household.taxonomy.json
     table floor counter shelf cabinet desk bed sofa sink stove microwave oven fridge dishwasher region - furniture
-    washer dryer car - fixture
+    dresser surface receptacle cupboard hatch fixed_appliance basin hatch_appliance cupboard_appliance - furniture
+    washer dryer car substance - fixture
     cube mug cup book milk popcorn ketchup mustard can bottle fruit plate bowl tray - item
     mayo bbq_sauce orange_juice yogurt butter cream_cheese tomato_sauce cookies tuna corn - item
     pan pot cutting_board basket colander vase plant chair bag backpack jar caddy bucket - item
     toaster kettle blender lamp coffee_machine espresso_machine rice_cooker air_fryer mixer juicer - item
     food_processor printer alarm_clock laptop radio - item
-    utensil towel pen toy food - item)
+    utensil towel pen toy food - item
+    ;; what BEHAVIOR's knowledge base says of a synset no category above fits (docs/import.md)
+    thing vessel lidded_vessel openable_thing appliance vessel_appliance openable_appliance lidded_appliance - item)
 
   (:predicates
     (handempty)

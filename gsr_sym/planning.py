@@ -103,6 +103,18 @@ def _positive(lit: Lit) -> Atom:
     return (comp, *lit.atom[1:])
 
 
+#: the static fact without which a thing never has the state (a negated state it lacks holds always)
+_ENABLER = {"opened": "openable", "closed": "openable", "turned-on": "switchable", "turned-off": "switchable"}
+
+
+def _always(problem: Problem, lit: Lit) -> bool:
+    """``(not (opened x))`` of an x that cannot open holds whatever happens (as verify says): no
+    complementary fluent is needed for it."""
+    need = _ENABLER.get(lit.atom[0])
+    return (not lit.positive and need is not None and (need, *lit.atom[1:]) not in problem.static
+            and lit.atom not in problem.init)
+
+
 def strips_task(problem: Problem) -> tuple[str, str]:
     """(domain text, problem text) that STRIPS planners read, with the goal compiled as described above."""
     if problem.goal is None:
@@ -116,7 +128,7 @@ def strips_task(problem: Problem) -> tuple[str, str]:
     schemas = []
     seen: set[frozenset[Atom]] = set()
     for lits in disjuncts:
-        pre = frozenset(_positive(lit) for lit in lits)
+        pre = frozenset(_positive(lit) for lit in lits if not _always(problem, lit))
         if pre in seen:
             continue
         seen.add(pre)
@@ -329,7 +341,7 @@ def _drive(problem: Problem, dom: str, prob: str, args: tuple[str, ...], timeout
         if proc.returncode != 0 or not os.path.exists(plan):
             # the driver's exit codes: 10-12 unsolvable, 23 search time out
             status = "unsolvable" if proc.returncode in (10, 11, 12) else "error"
-            why = f"driver exit code {proc.returncode}"
+            why = _DRIVER_WORDS.get(proc.returncode, "Fast Downward stopped without a plan")
             if status == "error":
                 tail = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip()][-1:]
                 why += f": {tail[0][:200]}" if tail else ""
@@ -340,6 +352,13 @@ def _drive(problem: Problem, dom: str, prob: str, args: tuple[str, ...], timeout
     acts = [a for a in acts if not a[1:].startswith("reach-goal-")]
     return PlanResult(planner, "solved", tuple(acts), tuple(to_command(problem, a) for a in acts), seconds,
                       goal_route=route)
+
+
+#: Fast Downward's exit codes, said in words (never a raw code)
+_DRIVER_WORDS = {10: "the translator proved the goal unreachable", 11: "the search proved the goal unreachable",
+                 12: "the search stopped without a plan (incomplete search)", 20: "Fast Downward ran out of memory",
+                 21: "Fast Downward ran out of time", 22: "the search ran out of memory",
+                 23: "the search ran out of time", 24: "the search ran out of time and memory"}
 
 
 def _run_group(cmd: list[str], cwd: str, timeout: float | None):

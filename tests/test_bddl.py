@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from gsr_sym.bddl import MAX_EXPANSION, BddlError, import_task, parse_bddl, read_bddl
+from gsr_sym.bddl import MAX_EXPANSION, BddlError, WeakenedGoal, import_task, parse_bddl, read_bddl
 from gsr_sym.cli.imports import main as import_main
 from gsr_sym.cli import main as gsr_main
 from gsr_sym.compile import compile_graph
@@ -97,7 +97,9 @@ def test_the_libero_kitchen_task_maps_sites_and_every_goal_connective():
 
 
 def test_regions_the_domain_cannot_say_are_reported_and_the_goal_weakened():
-    im = import_task(read_bddl(REGIONS), "gsr")
+    with pytest.raises(WeakenedGoal, match=r"the import would weaken the goal \(3 literals; pass --allow-weakened"):
+        import_task(read_bddl(REGIONS), "gsr")                      # refused unless asked for
+    im = import_task(read_bddl(REGIONS), "gsr", allow_weakened=True)
     assert im.weakened
     assert im.goal == ("(and (ontop red_coffee_mug_1 study_table) (inside black_book_1 desk_caddy_1) "
                        "(ontop chefmate_8_frypan_1 wooden_two_layer_shelf_1_top_region))")
@@ -113,7 +115,7 @@ def test_regions_the_domain_cannot_say_are_reported_and_the_goal_weakened():
 
 
 def test_behavior_style_quantifiers_expand_over_the_files_objects():
-    im = import_task(read_bddl(BEHAVIOR), "gsr")
+    im = import_task(read_bddl(BEHAVIOR), "gsr", allow_weakened=True)
     assert im.goal.startswith("(and (or (and (inside apple_n_01_1 basket_n_01_1) (inside apple_n_01_2 basket_n_01_2)) "
                               "(and (inside apple_n_01_1 basket_n_01_2) (inside apple_n_01_2 basket_n_01_1))) "
                               "(inside peach_n_03_1 carton_n_02_1) (not (opened carton_n_02_1))")
@@ -154,7 +156,8 @@ def test_forgetting_to_open_the_drawer_is_a_missing_step(domain):
 def test_a_quantifier_over_dropped_objects_imposes_nothing():
     objs = "cube_1 - cube\n plate_1 - plate\n gizmo_1 gizmo_2 - gizmo"
     im = import_task(parse_bddl(_mini("(And (On cube_1 plate_1) (Exists (?g - gizmo) (On ?g plate_1)) "
-                                      "(forpairs (?g - gizmo) (?p - plate) (On ?g ?p)))", objs), source="f.bddl"))
+                                      "(forpairs (?g - gizmo) (?p - plate) (On ?g ?p)))", objs), source="f.bddl"),
+                     allow_weakened=True)
     assert im.goal == "(ontop cube_1 plate_1)" and im.weakened      # not false: the gizmos were dropped
     assert [d.what for d in im.dropped][:2] == ["gizmo_1", "gizmo_2"]
 

@@ -7,9 +7,9 @@ maps it onto a domain through the table beside it (``domains/household.bddl.json
 (:mod:`gsr_sym.cli.imports`).
 """
 
-from gsr_sym.bddl.importer import MAX_EXPANSION, Dropped, Imported, Mapped, import_task
+from gsr_sym.bddl.importer import MAX_EXPANSION, Dropped, Imported, Mapped, WeakenedGoal, import_task
 from gsr_sym.bddl.reader import BddlTask, Declared, Region, parse_bddl, read_bddl
 from gsr_sym.bddl.sexpr import BddlError
 
 __all__ = ["MAX_EXPANSION", "BddlError", "BddlTask", "Declared", "Dropped", "Imported", "Mapped", "Region",
-           "import_task", "parse_bddl", "read_bddl"]
+           "WeakenedGoal", "import_task", "parse_bddl", "read_bddl"]

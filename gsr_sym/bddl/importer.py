@@ -14,6 +14,7 @@ listed, never guessed.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from itertools import combinations, permutations
 from typing import Any
@@ -26,6 +27,7 @@ from gsr_sym.scene_graph import ID_PATTERN, MAX_ID, SceneGraph
 
 #: Ground formulas a quantified goal may expand to (forn and forpairs grow combinatorially).
 MAX_EXPANSION = 100_000
+_DIGITS = re.compile(r"[0-9]{1,6}")
 _ORDER = {"top_region": 0, "middle_region": 1, "bottom_region": 2}
 _ON = {"on", "ontop", "onfloor", "ontop_of"}
 _IN = {"in", "inside"}
@@ -54,6 +56,7 @@ class Dropped:
     what: str
     why: str
     where: str
+    goal: bool = False  # a literal of the goal (the import weakens the goal)
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,6 +72,7 @@ class Imported:
     weakened: bool
     domain: str = "gsr"
     graph: SceneGraph | None = None  # the scene as a checked graph
+    trivial: tuple[Dropped, ...] = ()  # goal literals that hold whatever happens (a negated state x lacks)
 
     @property
     def made(self) -> tuple[tuple[str, str, str], ...]:
@@ -89,7 +93,7 @@ class Imported:
     def plan_dict(self, scene: str | dict, plan: list[str] | None = None) -> dict[str, Any]:
         """A plan file (``plan.json``) for this task; ``scene`` is a path relative to it or the scene itself."""
         return {"name": self.task.name.lower(), "description": f"imported from {self.task.source} "
-                f"({self.task.dialect} BDDL){'; goal weakened, see the import report' if self.weakened else ''}",
+                f"({self.task.dialect} BDDL){'; goal weakened by the import, see the import report' if self.weakened else ''}",
                 "domain": self.domain, "scene": scene,
                 "goal": {"instruction": self.instruction or None, "pddl": self.goal} if self.instruction else self.goal,
                 "plan": list(plan or [])}
@@ -100,7 +104,37 @@ class Imported:
                 "mapped": [{"name": m.name, "id": m.id, "bddl": m.bddl_category, "category": m.category, "how": m.how}
                            for m in self.mapped],
                 "made": [{"id": i, "category": c, "what": w} for i, c, w in self.made],
-                "dropped": [{"what": d.what, "why": d.why, "where": d.where} for d in self.dropped]}
+                "dropped": [{"what": d.what, "why": d.why, "where": d.where, "goal": d.goal} for d in self.dropped],
+                "trivial": [{"what": d.what, "why": d.why, "where": d.where} for d in self.trivial]}
+
+
+class WeakenedGoal(BddlError):
+    """The import would drop or weaken goal literals (``lost``: each with why and where).
+
+    ``empty``: nothing of the goal would be left (refused even with ``allow_weakened``)."""
+
+    def __init__(self, source: str, lost: list[Dropped], domain: str, *, empty: bool = False) -> None:
+        self.lost = tuple(lost)
+        self.empty = empty
+        heads = sorted({_head_of(d.what) for d in lost if "is not a relation or state" in d.why})
+        shown_ = [f"{d.what} ({d.where}): {d.why}" for d in lost[:8]]
+        more = f"; … and {len(lost) - 8} more" if len(lost) > 8 else ""
+        if empty:
+            lead = (f"the goal keeps nothing the {domain} domain can say"
+                    + (f" (unknown predicates: {', '.join(heads)})" if heads else "")
+                    + "; refused, since nothing would be left to verify: ")
+        else:
+            lead = (f"the import would weaken the goal ({len(lost)} literal{'s' if len(lost) != 1 else ''}"
+                    + (f"; unknown predicates: {', '.join(heads)}" if heads else "")
+                    + "; pass --allow-weakened to import it anyway): ")
+        super().__init__(lead + "; ".join(shown_) + more, where=source)
+
+
+def _head_of(text: str) -> str:
+    t = text.lstrip("(").split()
+    while t and t[0].lower() == "(not":
+        t = t[1:]
+    return (t[0] if t else text).strip("()").lower()
 
 
 @dataclass
@@ -129,20 +163,30 @@ class _Build:
     _seen: set[Dropped] = field(default_factory=set)
     merged: dict[str, list[str]] = field(default_factory=dict)  # node id -> its regions a wildcard made "self"
     goal_names: set[str] = field(default_factory=set)  # every name the goal mentions (regions get nodes)
+    in_goal: bool = False  # reading the goal: a drop weakens it
+    resolved: dict[Any, Any] = field(default_factory=dict)  # a BDDL category's mapping (and colour), once
+    impossible: dict[str, str] = field(default_factory=dict)  # goal atoms of a state the thing lacks -> why
+    trivial: list[Dropped] = field(default_factory=list)  # goal literals that hold whatever happens
 
     def drop(self, what: str, why: str, node: Expr | Sym | None = None) -> None:
-        d = Dropped(what, why, self.task.where(node) if node is not None else self.task.source)
+        d = Dropped(what, why, self.task.where(node) if node is not None else self.task.source, self.in_goal)
         if d not in self._seen:  # a quantified goal meets the same literal once per binding
             self._seen.add(d)
             self.dropped.append(d)
 
 
-def import_task(task: BddlTask, domain: DomainBundle | str = "household") -> Imported:
+def import_task(task: BddlTask, domain: DomainBundle | str = "household", *,
+                allow_weakened: bool = False) -> Imported:
     """Map a parsed BDDL task onto ``domain`` (its taxonomy and the mapping table beside it).
 
+    A goal the domain cannot say as written is refused (:class:`WeakenedGoal`, naming each literal and
+    why) unless ``allow_weakened``; then ``Imported.weakened`` is true.  A goal of which nothing is left
+    is refused even so: nothing would remain to verify.
+
     Raises:
-        BddlError: a name the file never declares, an id the scene graph cannot take, or a goal whose
-            quantifiers would expand past ``MAX_EXPANSION``, naming file, line and column.
+        BddlError: a name the file never declares, an id the scene graph cannot take, a goal whose
+            quantifiers would expand past ``MAX_EXPANSION``, naming file, line and column; a weakened
+            goal (:class:`WeakenedGoal`).
     """
     bundle = resolve_domain(domain) if isinstance(domain, str) else domain
     b = _Build(task, load_map(bundle))
@@ -163,8 +207,15 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household") -> Imp
         _init_relative(b, lit)
     goal = "(and)"
     if task.goal is not None:
+        b.in_goal = True
         g = _goal(b, task.goal, {}, 0)
+        b.in_goal = False
         goal = _text(g) if g is not None else "(and)"
+        lost = [d for d in b.dropped if d.goal]
+        if g is None and lost:
+            raise WeakenedGoal(task.source, lost, _dname(b), empty=True)
+        if b.weakened and not allow_weakened:
+            raise WeakenedGoal(task.source, lost, _dname(b))
     scene = {"nodes": list(b.nodes.values()),
              "edges": [[s, rel, t] for s, (rel, t) in b.edges.items()], "robot": {"holding": None}}
     for n in scene["nodes"]:
@@ -180,7 +231,7 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household") -> Imp
     except SceneGraphError as exc:  # e.g. (On a b) and (On b a) in :init: a cycle
         raise BddlError(f"the initial state is not a consistent scene graph: {exc}", where=task.source) from None
     return Imported(task, scene, goal, task.language, tuple(b.mapped), tuple(b.dropped), b.weakened,
-                    bundle.path.stem, graph)
+                    bundle.path.stem, graph, tuple(b.trivial))
 
 
 # -- objects, fixtures and sites ----------------------------------------------------------------
@@ -188,6 +239,8 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household") -> Imp
 
 def _node_id(b: _Build, name: str, node: Any) -> str:
     nid = name.replace(".", "_")
+    if nid.endswith("_*"):  # BEHAVIOR's wildcard instance: every other instance of the category in the scene
+        nid = nid[:-2] + "_others"
     if len(nid) > MAX_ID or not ID_PATTERN.fullmatch(nid):
         raise BddlError(f"'{name}' cannot be a scene-graph id (letters, digits, '_', '-', starting with a letter)",
                         where=f"{b.task.source}:{node.line}:{node.col}")
@@ -205,7 +258,9 @@ def _declare(b: _Build, d: Declared) -> None:
     # quantifiers range over every declared object of the category, dropped ones too: a literal on a
     # dropped object is itself dropped, so (exists …) over it imposes nothing instead of being false
     b.by_category.setdefault(d.category.lower(), []).append(d.name)
-    found = b.table.resolve(d.category)
+    if d.category not in b.resolved:
+        b.resolved[d.category] = b.table.resolve(d.category)
+    found = b.resolved[d.category]
     if found is None:
         b.dropped.append(Dropped(d.name, f"no category of the taxonomy fits '{d.category}'; add it to "
                                  f"{b.table.name}", f"{b.task.source}:{d.line}:{d.col}"))
@@ -214,8 +269,13 @@ def _declare(b: _Build, d: Declared) -> None:
     nid = _node_id(b, d.name, d)
     node: dict[str, Any] = {"id": nid, "category": entry.category, "attributes": {"bddl": d.category},
                             "states": [], "parts": []}
-    color = entry.color or next((w for w in d.category.lower().replace(".", "_").split("_")
-                                 if w in b.table.bundle.taxonomy.colors and w != entry.category), None)
+    if d.name.endswith("_*"):
+        node["attributes"]["wildcard"] = d.name  # BEHAVIOR: the category's other instances in the scene
+    key = ("color", d.category)
+    if key not in b.resolved:
+        b.resolved[key] = entry.color or next((w for w in d.category.lower().replace(".", "_").split("_")
+                                               if w in b.table.bundle.taxonomy.colors and w != entry.category), None)
+    color = b.resolved[key]
     if color:
         node["attributes"]["color"] = color
     b.nodes[nid] = node
@@ -233,6 +293,9 @@ def _site(b: _Build, r: Region) -> None:
     if target is None:
         b.dropped.append(Dropped(r.full_name, f"its target '{r.target}' is not a node", where))
         return
+    if target.role != "object" or target.node not in b.entries:
+        raise BddlError(f"region '{r.name}': its target '{r.target}' is a {target.role} made from another region, "
+                        "not an object or fixture of the file", where=where)
     entry = b.entries[target.node]
     role = entry.site(r.name)
     if role is None:
@@ -268,6 +331,7 @@ def _site(b: _Build, r: Region) -> None:
         b.nodes[nid] = {"id": nid, "category": cat, "attributes": {"bddl": f"{r.name} of {r.target}"},
                         "states": [], "parts": []}
         b.cats[nid] = cat
+        b.nodes[target.node]["parts"].append(nid)  # a shelf layer is a part of its shelf
         b.refs[r.full_name] = _Ref(nid, "surface", r)
     else:
         b.refs[r.full_name] = _Ref(target.node, role, r)
@@ -330,10 +394,11 @@ def _init(b: _Build, lit: Expr) -> None:
         if a.role != "object":
             b.drop(b.task.echo(lit), "only objects are placed", lit)
             return
-        if a.node in b.fixtures:
+        if a.node in b.fixtures and not b.table.category(b.cats[a.node]).movable:
             if t.region is not None and t.region.ranges:
                 _pose(b, a.node, t.region)
-            return  # fixtures never move: their placement is kept as a pose, not an edge
+            return  # fixed furniture never moves: its placement is kept as a pose, not an edge
+        # a graspable fixture (LIBERO's desk caddy) stands on its support like any object
         rel, tgt, _ = _relation(b, head, a, t)
         if t.region is not None and t.region.ranges:
             _pose(b, a.node, t.region)
@@ -448,6 +513,11 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
         if len(args) != 1:
             raise BddlError("(not …) takes one formula", where=b.task.where(e))
         inner = _goal(b, args[0], env, depth + 1)
+        if isinstance(inner, str) and inner in b.impossible:
+            # (not (open x)) of an x that never opens holds whatever happens (as verify says); an and
+            # keeps nothing of it, and the goal asks no less than the file
+            b.trivial.append(Dropped(b.task.echo(e), b.impossible[inner], b.task.where(e), True))
+            return None
         return None if inner is None else ("not", inner)
     if head == "imply":
         if len(args) != 2:
@@ -489,7 +559,13 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
             b.weakened = True
             b.drop(b.task.echo(e), "it names something that was dropped", e)
             return None
-        return f"({_STATE[head][1]} {x.node})"
+        atom = f"({_STATE[head][1]} {x.node})"
+        cat = b.table.category(b.cats[x.node])
+        state = _STATE[head][0]
+        if not (cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")):
+            b.impossible[atom] = (f"{x.node} is a {cat.name}, which is never {state} in the {_dname(b)} domain; "
+                                  "the negation holds whatever happens")
+        return atom
     if head in ("nextto", "under") and len(names) == 2 and "anchored" in b.table.bundle.domain.predicates:
         a, t = _ref(b, names[0]), _ref(b, names[1])
         if a is None or t is None:
@@ -540,7 +616,7 @@ def _quantified(b: _Build, e: Expr, env: dict[str, str], depth: int) -> Any:
     count = None
     if head == "forn":
         if len(args) != 3 or not isinstance(args[0], Expr) or len(args[0].items) != 1 \
-                or not isinstance(args[0].items[0], Sym) or not args[0].items[0].text.isdigit():
+                or not isinstance(args[0].items[0], Sym) or not _DIGITS.fullmatch(args[0].items[0].text):
             raise BddlError("expected (forn (N) (?x - CATEGORY) FORMULA)", where=b.task.where(e))
         count = int(args[0].items[0].text[:6])
         args = args[1:]

@@ -5,10 +5,14 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from gsr_sym.bddl.sexpr import BddlError
 from gsr_sym.resources import DomainBundle
 from gsr_sym.taxonomy import Category
+
+if TYPE_CHECKING:
+    from gsr_sym.bddl.knowledge import Synset
 
 ROLES = ("drawer", "self", "area", "region", "compartment")
 _SYNSET = re.compile(r"\.n\.\d+$")
@@ -52,6 +56,13 @@ class BddlMap:
         """
         c = _SYNSET.sub("", bddl_category).lower()
         tax = self.bundle.taxonomy.categories
+        if _SYNSET.search(bddl_category.lower()):
+            from gsr_sym.bddl.knowledge import knowledge
+
+            kb = knowledge()
+            syn = kb.get(bddl_category) if kb is not None else None
+            if syn is not None:
+                return self.by_knowledge(syn)
         if c in self.entries:
             return self.entries[c], "mapping table"
         if c in tax:
@@ -68,7 +79,35 @@ class BddlMap:
                 return self.entries[w], "a word"
             if w in tax:
                 return Entry(w), "a word"
+        if _SYNSET.search(bddl_category.lower()) and "thing" in tax:
+            return Entry("thing"), "not in BEHAVIOR's knowledge base: a graspable thing"
         return None
+
+    def by_knowledge(self, syn: "Synset") -> tuple[Entry, str] | None:
+        """A synset of BEHAVIOR's knowledge base: the table's entry or the taxonomy's category of its own
+        name, then of its nearest hypernym whose category affords what the synset's abilities say
+        (fixed or graspable, fillable, openable, toggleable), then the generic category of those
+        abilities (a household ``thing``, ``vessel``, ``surface``, ``cupboard`` …); substances are
+        ``substance``.  None only when the taxonomy has no such category (the gsr domain)."""
+        from gsr_sym.bddl.knowledge import lemma
+
+        tax = self.bundle.taxonomy.categories
+        if syn.substance:
+            return (Entry("substance"), "knowledge base: a substance") if "substance" in tax else None
+        for i, name in enumerate((syn.name, *syn.hypernyms)):
+            word = lemma(name)
+            entry = self.entries.get(word)
+            if entry is not None and (i == 0 or _agrees(syn, tax[entry.category])):
+                return entry, "mapping table" if i == 0 else f"mapping table, hypernym {name}"
+            if word in tax and _agrees(syn, tax[word]):
+                return Entry(word), "same name" if i == 0 else f"hypernym {name}"
+        fixed = syn.fixed
+        key = ("fillable" in syn.abilities, "openable" in syn.abilities, "toggleable" in syn.abilities)
+        generic = (_FIXED if fixed else _MOVABLE)[key]
+        if generic not in tax:
+            return None
+        said = ", ".join(("fixed" if a == "sceneObject" else a) for a in syn.profile()) or "graspable, nothing else"
+        return Entry(generic), f"knowledge base abilities ({said})"
 
     @property
     def name(self) -> str:
@@ -77,6 +116,28 @@ class BddlMap:
 
     def category(self, name: str) -> Category:
         return self.bundle.taxonomy.categories[name]
+
+
+#: the generic categories of a synset no category fits, by (fillable, openable, toggleable)
+_FIXED = {(False, False, False): "surface", (True, False, False): "receptacle", (True, True, False): "cupboard",
+          (False, True, False): "hatch", (False, False, True): "fixed_appliance", (True, False, True): "basin",
+          (False, True, True): "hatch_appliance", (True, True, True): "cupboard_appliance"}
+_MOVABLE = {(False, False, False): "thing", (True, False, False): "vessel", (True, True, False): "lidded_vessel",
+            (False, True, False): "openable_thing", (False, False, True): "appliance",
+            (True, False, True): "vessel_appliance", (False, True, True): "openable_appliance",
+            (True, True, True): "lidded_appliance"}
+#: categories the importer makes itself (parts, regions): never a synset's
+_MADE = frozenset({"region", "compartment", "drawer", "lid", "substance"})
+
+
+def _agrees(syn: "Synset", cat: Category) -> bool:
+    """Whether a taxonomy category affords what the synset's abilities say: fixed things are not
+    graspable (and graspable ones are), fillable is a container, openable opens, toggleable switches."""
+    if cat.name in _MADE or cat.kind == "part":
+        return False
+    ab = syn.abilities
+    return (syn.fixed != cat.movable and ("fillable" in ab) == cat.container and ("openable" in ab) == cat.openable
+            and ("toggleable" in ab) == cat.switchable)
 
 
 def load_map(bundle: DomainBundle) -> BddlMap:

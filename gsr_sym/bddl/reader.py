@@ -7,6 +7,8 @@ from pathlib import Path
 
 from gsr_sym.bddl.sexpr import MAX_DEPTH, BddlError, Expr, Sym, at, describe, parse
 
+#: The size cap of a BDDL file: BEHAVIOR-1K's largest problem is 7.5 kB, LIBERO's a few kB.
+MAX_BDDL_BYTES = 1_000_000
 #: Sections a problem may have; anything else is an error naming it.
 _SECTIONS = {":domain", ":language", ":regions", ":fixtures", ":objects", ":obj_of_interest", ":init", ":goal",
              ":demonstration"}
@@ -62,14 +64,16 @@ class BddlTask:
 
 
 def read_bddl(path: str | Path, *, max_bytes: int | None = None) -> BddlTask:
-    """Read a BDDL file (bounded, regular files only).
+    """Read a BDDL file (bounded — at most ``MAX_BDDL_BYTES``, or ``GSR_SYM_MAX_BYTES`` when lower —,
+    regular files only).
 
     Raises:
         BddlError: unreadable file or malformed problem, naming file, line and column.
     """
-    from gsr_sym._io import read_text
+    from gsr_sym._io import max_bytes as default_cap, read_text
 
-    text = read_text(path, cap=max_bytes, error=BddlError)
+    text = read_text(path, cap=max_bytes if max_bytes is not None else min(default_cap(), MAX_BDDL_BYTES),
+                     error=BddlError)
     return parse_bddl(text, source=str(path))
 
 
@@ -79,7 +83,7 @@ def parse_bddl(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPT
     Raises:
         BddlError: naming ``source:line:col`` of the first problem.
     """
-    top = parse(text, source=source, max_depth=max_depth)
+    top = parse(text, source=source, max_depth=max_depth, single=True)
     if not top:
         raise BddlError("empty file; expected (define (problem …) …)", where=f"{source}:1:1")
     if len(top) > 1:
@@ -134,9 +138,16 @@ def parse_bddl(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPT
     goal = None
     if ":goal" in seen:
         body = seen[":goal"].items[1:]
-        if len(body) != 1 or not isinstance(body[0], Expr):
-            raise BddlError("expected one formula in (:goal …)", where=at(source, seen[":goal"]))
-        goal = body[0]
+        if not body:
+            raise BddlError("expected a formula in (:goal …)", where=at(source, seen[":goal"]))
+        for f in body:
+            if not isinstance(f, Expr):
+                raise BddlError(f"expected a formula such as (On a b), got '{describe(f, text)}'", where=at(source, f))
+        # several formulas are a conjunction: BEHAVIOR's tools keep a goal as a list of conditions, all of
+        # which must hold (its parser takes the conjuncts of the first; gsr-sym never keeps less)
+        sec = seen[":goal"]
+        goal = body[0] if len(body) == 1 else Expr((Sym("and", sec.line, sec.col), *body), sec.line, sec.col,
+                                                   sec.start, sec.end)
     dialect = "libero" if (":regions" in seen or ":fixtures" in seen or domain.lower() == "robosuite") else "behavior"
     return BddlTask(name, domain, language, tuple(objects), regions, tuple(init), goal, dialect, source, text)
 

@@ -52,8 +52,12 @@ def at(source: str, node: "Expr | Sym") -> str:
     return f"{source}:{node.line}:{node.col}"
 
 
-def parse(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPTH) -> list[Expr | Sym]:
+def parse(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPTH,
+          single: bool = False) -> list[Expr | Sym]:
     """Top-level s-expressions of ``text``; one pass, no recursion, linear in its length.
+
+    With ``single``, text after the first top-level expression is refused as soon as it is met (the
+    rest of the file is not tokenised).
 
     Raises:
         BddlError: on unbalanced parentheses or nesting deeper than ``max_depth``, naming line and column.
@@ -69,6 +73,9 @@ def parse(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPTH) ->
             if n:
                 line += n
                 line_start = m.start() + space.rindex("\n") + 1
+        elif single and top and not _comment:
+            raise BddlError("unexpected ')'" if closed else "text after the problem's closing ')'",
+                            where=f"{source}:{line}:{col}")
         elif opened:
             if len(stack) >= max_depth:
                 raise BddlError(f"nested more than {max_depth} levels deep (the limit of gsr-sym's reader)",

@@ -28,6 +28,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", default="fast-downward", help="planner for --plan (default fast-downward)")
     p.add_argument("--timeout", type=float, default=60.0, help="seconds per plan (default 60)")
     p.add_argument("--json", action="store_true", help="print the import reports as JSON lines")
+    p.add_argument("--allow-weakened", action="store_true",
+                   help="import a task whose goal the domain cannot say as written (the report and the plan file "
+                        "say 'weakened'); without it such a task is refused with exit 2, naming each literal")
     return p
 
 
@@ -35,7 +38,7 @@ def _one(path: str, args: argparse.Namespace, bundle) -> tuple[int, dict]:
     from gsr_sym.bddl.importer import import_task
     from gsr_sym.bddl.reader import read_bddl
 
-    im = import_task(read_bddl(path), bundle)
+    im = import_task(read_bddl(path), bundle, allow_weakened=args.allow_weakened)
     report = im.report_dict()
     plan: list[str] = []
     code = EXIT_OK
@@ -46,14 +49,24 @@ def _one(path: str, args: argparse.Namespace, bundle) -> tuple[int, dict]:
 
         problem = compile_graph(im.graph or from_dict(im.scene, source=f"{path}: scene"), bundle, goal=im.goal,
                                 instruction=im.instruction or None)
-        try:
-            res = solve(problem, args.planner, timeout=args.timeout)
-        except PlanningError as exc:
-            if str(exc).startswith("unknown planner"):
-                raise
-            res = PlanResult(args.planner, "unsolvable", (), (), 0.0, str(exc))
+        from gsr_sym.diagnose import diagnose
+
+        found = diagnose(problem)
+        if found.unreachable:  # the goal cannot be reached: said in scene-graph words, no planner run
+            res = PlanResult(args.planner, "unsolvable", (), (), 0.0, found.message)
+        else:
+            try:
+                res = solve(problem, args.planner, timeout=args.timeout)
+            except PlanningError as exc:
+                if str(exc).startswith("unknown planner"):
+                    raise
+                res = PlanResult(args.planner, "unsolvable", (), (), 0.0, str(exc))
+            if not res.solved and res.status != "timeout" and found.findings:
+                res = PlanResult(res.planner, res.status, (), (), res.seconds, found.message)
         report["plan"] = {"status": res.status, "length": res.length if res.solved else None,
                           "goal_route": res.goal_route, "message": res.message}
+        if not res.solved and found.findings:
+            report["plan"]["diagnosis"] = [f.to_dict() for f in found.findings]
         if res.solved:
             plan = [*res.commands, "END"]
         else:
@@ -62,7 +75,7 @@ def _one(path: str, args: argparse.Namespace, bundle) -> tuple[int, dict]:
         from gsr_sym._io import write_atomic
 
         out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)  # checked before any work (main)
         stem = Path(path).stem
         write_atomic(out / f"{stem}.scene.json", json.dumps(im.scene, indent=2) + "\n")
         write_atomic(out / f"{stem}.plan.json", json.dumps(im.plan_dict(f"{stem}.scene.json", plan), indent=2) + "\n")
@@ -97,6 +110,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     worst = EXIT_OK
     try:
+        if args.out:
+            from gsr_sym._io import check_output
+            from gsr_sym.errors import InputError
+
+            check_output(args.out, folder=True, error=InputError, what="--out")
         bundle = resolve_domain(args.domain)
         for path in args.files:
             code, report = _one(path, args, bundle)

@@ -60,12 +60,17 @@ def level_of(folder: Path) -> str:
     return LEVELS.get(folder.name, folder.name.lower().replace("_", "-") or "tasks")
 
 
-def load_tasks(folder: str | Path, *, domain: str = "household") -> list[LiberoTask]:
+def load_tasks(folder: str | Path, *, domain: str = "household", allow_weakened: bool | None = None) -> list[LiberoTask]:
     """Every BDDL file under ``folder`` as a task (sorted by level, then file name).
+
+    A weakened goal is refused over the household domain and kept (``LiberoTask.weakened``, counted in
+    the tables) over another (``gsr``, which has no regions), unless ``allow_weakened`` says otherwise.
 
     Raises:
         BddlError: naming the file, line and column of the first file that cannot be imported.
     """
+    if allow_weakened is None:
+        allow_weakened = domain != "household"
     root = Path(folder)
     by_level: dict[str, list[Path]] = {}
     for path in sorted(root.rglob("*.bddl")):
@@ -73,7 +78,7 @@ def load_tasks(folder: str | Path, *, domain: str = "household") -> list[LiberoT
     tasks = []
     for level in sorted(by_level, key=lambda lv: (ORDER.index(lv) if lv in ORDER else len(ORDER), lv)):
         for i, path in enumerate(by_level[level]):
-            im = import_task(read_bddl(path), domain)
+            im = import_task(read_bddl(path), domain, allow_weakened=allow_weakened)
             tid = f"libero-{level}-{i:02d}"
             tasks.append(LiberoTask(tid, f"libero-{level}", path.stem, from_dict(im.scene, source=str(path)),
                                     im.goal, im.instruction, im.weakened, im))

@@ -1,0 +1,132 @@
+"""BEHAVIOR-1K's knowledge base, read from the ``bddl`` package's data at run time (never copied).
+
+The ``bddl`` package (BEHAVIOR's BDDL library, ``pip install bddl``) ships
+``generated_data/output_hierarchy_properties.json``: the WordNet hierarchy of every synset BEHAVIOR
+uses, each node with its abilities (``openable``, ``fillable``, ``toggleable``, ``sceneObject`` — a
+fixed part of the scene —, ``liquid``, ``visualSubstance`` …), and ``activity_definitions/<activity>/
+problemN.bddl``, the activities themselves.  This module finds the package's folder without importing
+it (its ``__init__`` pulls ``future`` and ``nltk``), parses the hierarchy once and answers:
+
+- :func:`knowledge` — the :class:`Knowledge` (abilities and hypernym chain of each synset), or None
+  when the package is not installed;
+- :func:`activity_files` — every activity's problem files, sorted.
+
+Nothing here reaches the network: the data is the installed package's.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+#: abilities that make a synset a substance (not a scene-graph object that can be placed)
+SUBSTANCE = frozenset({"substance", "liquid", "visualSubstance", "physicalSubstance", "macroPhysicalSubstance",
+                       "microPhysicalSubstance"})
+#: the abilities the household mapping reads (the rest — dustyable, stainable … — are states the
+#: domain has no words for)
+READ = ("sceneObject", "fillable", "openable", "toggleable")
+
+
+@dataclass(frozen=True, slots=True)
+class Synset:
+    """One synset of the hierarchy: its abilities and its hypernyms, nearest first."""
+
+    name: str
+    abilities: frozenset[str]
+    hypernyms: tuple[str, ...]
+
+    @property
+    def fixed(self) -> bool:
+        """A fixed part of the scene (BEHAVIOR's ``sceneObject``: a cabinet, a countertop, a lawn)."""
+        return "sceneObject" in self.abilities
+
+    @property
+    def substance(self) -> bool:
+        return bool(self.abilities & SUBSTANCE) and "nonSubstance" not in self.abilities
+
+    def profile(self) -> tuple[str, ...]:
+        """The abilities the mapping reads, in a fixed order (``("sceneObject", "fillable")``)."""
+        return tuple(a for a in READ if a in self.abilities)
+
+
+@dataclass(frozen=True, eq=False)
+class Knowledge:
+    synsets: dict[str, Synset]
+    root: Path  # the package's folder
+    version: str
+
+    def get(self, name: str) -> Synset | None:
+        return self.synsets.get(name.lower())
+
+
+def package_root() -> Path | None:
+    """The installed ``bddl`` package's folder, or None (found without importing it)."""
+    try:
+        spec = importlib.util.find_spec("bddl")
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    root = Path(next(iter(spec.submodule_search_locations)))
+    return root if (root / "generated_data" / "output_hierarchy_properties.json").is_file() else None
+
+
+def _version(root: Path) -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("bddl")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+@lru_cache(maxsize=1)
+def knowledge() -> Knowledge | None:
+    """The knowledge base of the installed ``bddl`` package, parsed once; None without the package."""
+    root = package_root()
+    if root is None:
+        return None
+    import json
+
+    with open(root / "generated_data" / "output_hierarchy_properties.json", encoding="utf-8") as fh:
+        tree = json.load(fh)
+    parent: dict[str, str] = {}
+    abilities: dict[str, frozenset[str]] = {}
+    stack: list[tuple[dict, str | None]] = [(tree, None)]
+    while stack:  # a synset may sit under several parents; the first met (depth first, in file order) wins
+        node, up = stack.pop()
+        name = str(node.get("name", "")).lower()
+        if up is not None and name not in parent:
+            parent[name] = up
+        if name not in abilities:
+            abilities[name] = frozenset((node.get("abilities") or {}).keys())
+        stack.extend((c, name) for c in reversed(node.get("children") or ()))
+    synsets = {}
+    for name, ab in abilities.items():
+        chain, seen, s = [], {name}, name
+        while s in parent and parent[s] not in seen:
+            s = parent[s]
+            seen.add(s)
+            chain.append(s)
+        synsets[name] = Synset(name, ab, tuple(chain))
+    return Knowledge(synsets, root, _version(root))
+
+
+def activity_files(problems: str = "problem0.bddl") -> list[Path]:
+    """Every activity's problem file of the installed package (``problem0.bddl`` of each, or ``*`` for
+    all instances), sorted by activity; empty without the package."""
+    root = package_root()
+    if root is None:
+        return []
+    return sorted((root / "activity_definitions").glob(f"*/{problems}"))
+
+
+def lemma(synset: str) -> str:
+    """``bottle__of__apple_juice.n.01`` → ``bottle__of__apple_juice``; ``table.n.02`` → ``table``."""
+    head, sep, _ = synset.lower().partition(".n.")
+    return head if sep else synset.lower()
+
+
+__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root"]
