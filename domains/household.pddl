@@ -155,9 +155,10 @@
 
   ;; a support that holds one thing: a plate, a bowl, a book; it bears things no bigger than
   ;; itself, so a stack may stand inside a container (a tray of food in the fridge) and still
-  ;; nothing is put onto what it carries
+  ;; nothing is put onto what it carries.  Only items: a box (whose lid is its top) takes a thing
+  ;; only closed (place-on-box), as the verifier says
   (:action place-on
-    :parameters (?o - movable ?s - physical)
+    :parameters (?o - movable ?s - item)
     :precondition (and (holding ?o) (support ?s) (clear ?s) (bears ?s ?o) (uncounted ?s))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (not (holding ?o)) (not (clear ?s))))
 

@@ -92,24 +92,32 @@ def knowledge() -> Knowledge | None:
 
     with open(root / "generated_data" / "output_hierarchy_properties.json", encoding="utf-8") as fh:
         tree = json.load(fh)
-    parent: dict[str, str] = {}
+    parents: dict[str, list[str]] = {}
     abilities: dict[str, frozenset[str]] = {}
     stack: list[tuple[dict, str | None]] = [(tree, None)]
-    while stack:  # a synset may sit under several parents; the first met (depth first, in file order) wins
+    while stack:  # a synset may sit under several parents (an apple is a pome and an edible fruit)
         node, up = stack.pop()
         name = str(node.get("name", "")).lower()
-        if up is not None and name not in parent:
-            parent[name] = up
+        ups = parents.setdefault(name, [])
+        if up is not None and up not in ups:
+            ups.append(up)
         if name not in abilities:
             abilities[name] = frozenset((node.get("abilities") or {}).keys())
         stack.extend((c, name) for c in reversed(node.get("children") or ()))
     synsets = {}
     for name, ab in abilities.items():
-        chain, seen, s = [], {name}, name
-        while s in parent and parent[s] not in seen:
-            s = parent[s]
-            seen.add(s)
-            chain.append(s)
+        # hypernyms nearest first: breadth first over every parent, in file order
+        chain: list[str] = []
+        seen, frontier = {name}, [name]
+        while frontier:
+            nxt = []
+            for s in frontier:
+                for up in parents.get(s, ()):
+                    if up not in seen:
+                        seen.add(up)
+                        chain.append(up)
+                        nxt.append(up)
+            frontier = nxt
         synsets[name] = Synset(name, ab, tuple(chain))
     return Knowledge(synsets, root, _version(root))
 

@@ -146,7 +146,8 @@ def parse_bddl(text: str, *, source: str = "<string>", max_depth: int = MAX_DEPT
         # several formulas are a conjunction: BEHAVIOR's tools keep a goal as a list of conditions, all of
         # which must hold (its parser takes the conjuncts of the first; gsr-sym never keeps less)
         sec = seen[":goal"]
-        goal = body[0] if len(body) == 1 else Expr((Sym("and", sec.line, sec.col), *body), sec.line, sec.col,
+        parts = [x for f in body for x in (f.items[1:] if isinstance(f, Expr) and f.head == "and" else (f,))]
+        goal = body[0] if len(body) == 1 else Expr((Sym("and", sec.line, sec.col), *parts), sec.line, sec.col,
                                                    sec.start, sec.end)
     dialect = "libero" if (":regions" in seen or ":fixtures" in seen or domain.lower() == "robosuite") else "behavior"
     return BddlTask(name, domain, language, tuple(objects), regions, tuple(init), goal, dialect, source, text)
