@@ -308,31 +308,40 @@ def check_output(path: str | Path, *, folder: bool, error: type[GsrError] = GsrE
     """Refuse an output path before any work starts: a folder that is a file (or a file that is a
     folder, a FIFO or a device), a path under a file, a place that is not writable, a name with a
     NUL byte.  Returns the path; creates nothing."""
-    label = f"{what} " if what else ""
+    label = f"cannot write {what}: " if what else "cannot write: "
     raw = os.fspath(path) if isinstance(path, (str, Path)) else repr(path)
     where = shown(raw)
     if not raw or "\x00" in raw:
-        raise error(f"{label}is not a usable path (empty, or it holds a NUL byte)", where=where or "''")
-    try:
-        p = Path(raw)
-        st = os.stat(p) if os.path.lexists(p) else None
-    except (OSError, ValueError, UnicodeEncodeError) as exc:
-        raise error(f"{label}is not a usable path: {getattr(exc, 'strerror', None) or exc}", where=where) from None
+        raise error(f"{label}not a usable path (empty, or it holds a NUL byte)", where=where or "''")
+    p = Path(raw)
+
+    def status(q: Path) -> os.stat_result | None:
+        try:
+            return os.stat(q)
+        except FileNotFoundError:
+            return None
+        except NotADirectoryError:
+            raise error(f"{label}it is under a file, not a folder", where=where) from None
+        except (OSError, ValueError, UnicodeEncodeError) as exc:
+            raise error(f"{label}not a usable path: {getattr(exc, 'strerror', None) or exc}", where=where) from None
+
+    if not folder and (p.name in ("", ".", "..") or raw.endswith(("/", os.sep))):
+        raise error(f"{label}it names a folder; give a file name", where=where)
+    st = status(p)
     if st is not None:
         if folder and not stat.S_ISDIR(st.st_mode):
-            raise error(f"{label}is a file, not a folder; give a folder (it is made if missing)", where=where)
+            raise error(f"{label}it is a file, not a folder; give a folder (it is made if missing)", where=where)
         if not folder and stat.S_ISDIR(st.st_mode):
-            raise error(f"{label}is a folder; give a file name", where=where)
+            raise error(f"{label}it is a folder; give a file name", where=where)
         if not folder and not stat.S_ISREG(st.st_mode):
-            raise error(f"{label}is not a regular file (a FIFO, a device or a socket); give a file name",
+            raise error(f"{label}it is not a regular file (a FIFO, a device or a socket); give a file name",
                         where=where)
     # the nearest existing ancestor (or the folder itself) must be a writable folder
     probe = p if (folder and st is not None) else p.parent
-    probe = Path(os.path.abspath(probe))
-    while not os.path.lexists(probe) and probe != probe.parent:
+    while status(probe) is None and probe != probe.parent:
         probe = probe.parent
     if not probe.is_dir():
-        raise error(f"{label}is under {shown(str(probe))}, which is a file, not a folder", where=where)
+        raise error(f"{label}it is under a file ({shown(str(probe))}), not a folder", where=where)
     if not os.access(probe, os.W_OK | os.X_OK):
-        raise error(f"{label}cannot be written: {shown(str(probe))} is not writable", where=where)
+        raise error(f"{label}{shown(str(probe))} is not writable", where=where)
     return p

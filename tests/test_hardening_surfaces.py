@@ -63,7 +63,7 @@ def test_plan_refuses_a_timeout_that_is_not_a_finite_positive_number(capsys, sce
 def test_an_output_path_onto_a_folder_or_under_a_file_is_refused_before_work(capsys, tmp_path, scene, command):
     afile = tmp_path / "afile"
     afile.write_text("keep")
-    for out, needle in ((tmp_path, "is a folder"), (afile / "x.json", "which is a file")):
+    for out, needle in ((tmp_path, "is a folder"), (afile / "x.json", "under a file")):
         rc, _, err = run(capsys, command, scene, "--goal", "(holding red_cube_1)", "-o", out)
         one_error(rc, err, "--out", needle)
     assert afile.read_text() == "keep"
@@ -348,7 +348,7 @@ def test_train_refuses_a_fifo_config_a_file_as_the_run_folder_and_a_negative_max
     cfg.write_text(f'out = "{tmp_path / "afile"}"\n')
     (tmp_path / "afile").write_text("keep")
     one_error(*run(capsys, "train", "sft", "--config", cfg)[::2], "afile", "is a file, not a folder")
-    one_error(*run(capsys, "train", "grpo", "--config", cfg, "--out", tmp_path / "afile" / "run")[::2], "which is a file")
+    one_error(*run(capsys, "train", "grpo", "--config", cfg, "--out", tmp_path / "afile" / "run")[::2], "under a file")
     one_error(*run(capsys, "train", "sft", "--config", cfg, "--max-steps", "-5")[::2], "--max-steps")
 
 

@@ -165,6 +165,23 @@ def _cache_bytes(cache: Any) -> int:
     return total
 
 
+def _json_object(path: Path) -> None:
+    """Refuse a transformers config file that is not a regular file of at most 16 MB holding a JSON
+    object (plain JSON, as transformers reads it: its configs hold 31-digit integers)."""
+    import json
+
+    from gsr_sym._io import read_text
+    from gsr_sym.errors import shown
+
+    text = read_text(path, cap=16 << 20, error=LMError)
+    try:
+        data = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise LMError(f"invalid JSON: {shown(str(exc), 120)}", where=shown(str(path))) from None
+    if not isinstance(data, dict):
+        raise LMError(f"expected a JSON object, got {type(data).__name__}", where=shown(str(path)))
+
+
 def load(path: str | Path) -> HFModel:
     """A model folder: a full checkpoint, or a peft LoRA adapter (``adapter_config.json``) over its base."""
     import torch
@@ -192,10 +209,8 @@ def load(path: str | Path) -> HFModel:
             raise LMError(f"template must be a template name or a .toml path, got {shown(repr(template), 80)}",
                           where=f"{shown(str(meta))}: template")
     for name in ("config.json", "adapter_config.json", "tokenizer_config.json", "generation_config.json"):
-        if os.path.lexists(folder / name):  # read by transformers: first through the bounded, strict reader
-            data = read_json(folder / name, cap=16 << 20, error=LMError)
-            if not isinstance(data, dict):
-                raise LMError(f"expected a JSON object, got {type(data).__name__}", where=shown(str(folder / name)))
+        if os.path.lexists(folder / name):  # read by transformers: first through the bounded reader
+            _json_object(folder / name)
     try:
         if (folder / "adapter_config.json").is_file():
             from peft import AutoPeftModelForCausalLM
