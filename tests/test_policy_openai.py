@@ -49,18 +49,22 @@ def server(tmp_path_factory):
     proc = subprocess.Popen([exe, "serve", str(folder), "--host", "127.0.0.1", "--port", str(port), "--device", "cpu",
                              "--log-level", "warning"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     url = f"http://127.0.0.1:{port}/v1"
-    deadline = time.time() + 90
-    while time.time() < deadline:
+    # The server's start-up is importing torch, transformers and fastapi: under load (the suite's
+    # other processes on two cores) that took more than 90 s. Wait as long as the process lives and
+    # is still starting, with a generous bound (GSR_SYM_SERVE_START_S, default 600 s) that only
+    # turns a hang into a failure.
+    deadline = time.monotonic() + float(os.environ.get("GSR_SYM_SERVE_START_S", "600"))
+    while True:
         if proc.poll() is not None:
             pytest.fail(f"transformers serve exited: {proc.stderr.read().decode()[-2000:]}")
         try:
-            urllib.request.urlopen(url + "/models", timeout=2).read()
+            urllib.request.urlopen(url + "/models", timeout=5).read()
             break
         except OSError:
+            if time.monotonic() > deadline:
+                proc.kill()
+                pytest.fail("transformers serve did not answer within GSR_SYM_SERVE_START_S seconds")
             time.sleep(0.5)
-    else:
-        proc.kill()
-        pytest.fail("transformers serve did not start in 90 s")
     yield url, folder
     proc.terminate()
     try:
