@@ -38,3 +38,31 @@ def test_the_cli_runs_the_libero_suite(tmp_path, capsys):
     assert rc == 0 and "| level |" in text and (out / "summary.json").is_file()
     assert main(["bench", "--tasks", "problems/bddl"]) == 2  # a folder needs --suite libero
     assert main(["bench", "--suite", "libero"]) == 2         # and the suite needs a folder
+
+
+def test_the_behavior_suite_runs_the_activities_with_libero_tables(tmp_path, capsys):
+    from gsr_sym.bddl.knowledge import activity_files, package_root
+    from gsr_sym.cli import main
+
+    if package_root() is None:
+        import pytest
+
+        pytest.skip("needs BEHAVIOR's BDDL library (pip install bddl)")
+    folder = tmp_path / "acts"
+    for name in ("bag_groceries", "boil_water"):   # one imports as written, one is refused (filled, real)
+        src = next(f for f in activity_files() if f.parent.name == name)
+        (folder / name).mkdir(parents=True)
+        shutil.copy(src, folder / name / "problem0.bddl")
+    out = tmp_path / "res"
+    rc = main(["bench", "--suite", "behavior", "--tasks", str(folder), "--policy", "planner", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0 and "| level | noise | TP | success | mean steps | episodes |" in text
+    assert "| BEHAVIOR | 0 | 1.000 | 1.000 |" in text and "1 activity not a task (empty 1" in text
+    refused = json.loads((out / "refused.json").read_text())
+    assert [r["kind"] for r in refused] == ["empty"] and "unknown predicates: filled, real" in refused[0]["why"]
+    episode = json.loads((out / "episodes.jsonl").read_text().splitlines()[0])
+    assert episode["task"] == "behavior-bag_groceries-0"
+    from gsr_sym.tasks.behavior import instance_seed
+
+    assert instance_seed(folder / "bag_groceries" / "problem0.bddl") == instance_seed(src.parent.parent / "bag_groceries"
+                                                                                       / "problem0.bddl")

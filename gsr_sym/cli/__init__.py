@@ -104,7 +104,8 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--policy", default="planner:fast-downward",
                    help="planner:<engine>, random, replay:<file>, hf:<dir>, smollm2 or openai:<base_url>#<model>, "
                    "with ?mode=free|grammar|rank|feedback (default planner:fast-downward)")
-    b.add_argument("--suite", default="all", help="sod, sas, gcg, all (default), or libero (with --tasks)")
+    b.add_argument("--suite", default="all", help="sod, sas, gcg, all (default), libero (with --tasks) or behavior "
+                   "(BEHAVIOR-1K's activities of the bddl package, or --tasks DIR)")
     b.add_argument("--tasks", metavar="DIR", help="with --suite libero: a folder of BDDL files (docs/import.md)")
     b.add_argument("--level", default="all", help="a level of the suite(s) or all (default)")
     b.add_argument("--task", action="append", help="only this task id (repeatable)")
@@ -444,6 +445,16 @@ def _bench(args: argparse.Namespace) -> int:
         raise GsrError(f"--trials is at most 10000 and --workers at most 256, got {args.trials} and {args.workers}")
     check_output(args.out, folder=True, what="--out")
     make_policy(args.policy)  # check the name before starting workers
+    if args.suite == "behavior":  # BEHAVIOR-1K's activities of the bddl package (docs/import.md)
+        from pathlib import Path
+
+        from gsr_sym.bench.behavior import run_behavior
+
+        files = sorted(Path(args.tasks).rglob("*.bddl")) if args.tasks else None
+        run_behavior(args.policy, trials=args.trials, noise=noise, out=args.out, max_steps=args.max_steps, files=files)
+        sys.stdout.write((Path(args.out) / "table.md").read_text(encoding="utf-8"))
+        print(f"results: {args.out}/ (episodes.jsonl, summary.json, table.md, refused.json)")
+        return EXIT_OK
     if args.suite == "libero" or args.tasks:
         if args.suite != "libero" or not args.tasks:
             raise GsrError("a folder of BDDL tasks runs as --suite libero --tasks DIR")
