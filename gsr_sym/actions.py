@@ -257,8 +257,18 @@ def _parse_pddl(raw: str, text: str, ids: Collection[str] | None) -> Parsed:
     if not m:
         return Parsed(ParseStatus.UNPARSEABLE, raw, message=f"cannot read a ground PDDL action in "
                       f"{shown(repr(text), 80)}", count=0)
-    # PDDL is case-insensitive: (PICK BLUE_CUBE_1 TABLE_OBJ) is (pick blue_cube_1 table_obj)
-    return _check_ids(raw, PDDLCall(m.group(1).lower(), tuple(a.lower() for a in m.group(2).split())), ids)
+    # PDDL is case-insensitive: (PICK BLUE_CUBE_1 TABLE_OBJ) is (pick blue_cube_1 table_obj); a
+    # mixed-case id is kept as the id (its PDDL name may carry the _obj suffix: Table -> table_obj)
+    words = m.group(2).split()
+    if ids is not None and any(a not in ids for a in words):
+        folded: dict[str, str | None] = {}
+        for i in ids:
+            k = i.lower()
+            folded[k] = i if k not in folded else None  # None: two ids differ only by case
+        words = [a if a in ids else (folded.get(a.lower()) or a.lower()) for a in words]
+    else:
+        words = [a if ids is not None and a in ids else a.lower() for a in words]
+    return _check_ids(raw, PDDLCall(m.group(1).lower(), tuple(words)), ids)
 
 
 _GROUND = re.compile(r"\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)")
