@@ -25,7 +25,6 @@ of the CPU recipe).  A path to a ``.toml`` file works too.
 from __future__ import annotations
 
 import string
-import tomllib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,10 +99,9 @@ def load_template(name_or_path: str) -> Template:
         if not path.is_file():
             raise LMError(f"unknown template '{name_or_path}'{did_you_mean(name_or_path, names())}; "
                           f"known: {', '.join(names())} or a .toml file", where="template")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise LMError(f"cannot read the template: {exc}", where=str(path)) from None
+    from gsr_sym._io import read_toml
+
+    data = read_toml(path, cap=1 << 20, error=LMError)  # bounded: a FIFO or a device is refused unread
     unknown = set(data) - set(_KEYS)
     if unknown:
         key = sorted(unknown)[0]

@@ -64,7 +64,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 cands = [template.answer_text(c, lines).replace("\n", " | ") for c in cands]
             print("[candidates]\n" + "\n".join(cands))
     except GsrError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        from gsr_sym.cli import _safe
+
+        print(f"error: {_safe(str(exc))}", file=sys.stderr)
         return exc.exit_code
     return 0
 

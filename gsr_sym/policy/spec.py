@@ -128,8 +128,13 @@ def make_lm_policy(spec: str, *, seed: int = 0) -> LMPolicy:
             kwargs[key] = value if kind in ("str", str) else _number(opts, key, None)
         except LMError as exc:
             raise LMError(exc.message, where=shown(spec)) from None
-    decoding = Decoding(**kwargs)
-    model = load_backend(s)
+    try:
+        decoding = Decoding(**kwargs)
+        model = load_backend(s)
+    except LMError as exc:  # name the spec as well as the field
+        if exc.where and ("/" in exc.where or ":" in exc.where):  # already names a file or a URL
+            raise
+        raise LMError(exc.message, where=f"{shown(spec)}: {exc.where}" if exc.where else shown(spec)) from None
     if decoding.mode == "rank" and not getattr(model, "can_score", True):
         raise LMError("rank decoding needs a local model (hf:<dir> or smollm2): a chat server gives no "
                       "log-likelihood of a given text", where=spec)
