@@ -33,13 +33,16 @@ from __future__ import annotations
 
 import enum
 import itertools
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from gsr_sym._suggest import Keys, Pool
 from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
-from gsr_sym.compile import PREDICATE_STATES, SG_RELATIONS, Problem, _beside_edge
+from gsr_sym.compile import PREDICATE_STATES, Problem, _beside_edge
+from gsr_sym._grounder import grounder_of
+from gsr_sym._plan_loop import (_FIXED, _MISSING, _PICK, _PLACE, EMPTY, LAYER_AT, LAYER_ATOMS, _Applied, _Fast,
+                               _Layered, _LayeredState, _Seen, _Where)
 from gsr_sym.delta import Delta, StateChange
 from gsr_sym.explain import a_noun as _a
 from gsr_sym.explain import blocked_by, explain
@@ -194,236 +197,8 @@ class StepResult(NamedTuple):
     added: frozenset[Atom] = frozenset()  # atoms the step made true (for wrong-order bookkeeping)
 
 
-_EMPTY = Delta()
 _PARSE_MEMO = 1 << 16
 _MEMO_TEXT = 4096  # longer replies are parsed each time rather than kept
-
-
-class _Where:
-    """Where things are in a state: what the gripper holds and each object's ontop/inside atom.
-
-    Built once from a state (one scan) and kept up to date from each step's
-    add and delete sets, so that grounding never scans the state.
-    """
-
-    __slots__ = ("held", "loc")
-
-    def __init__(self, held: str | None, loc: "dict[str, Atom] | _Layered") -> None:
-        self.held = held
-        self.loc = loc
-
-    @classmethod
-    def of(cls, state: Iterable[Atom]) -> "_Where":
-        held, loc = None, {}
-        for a in state:
-            p = a[0]
-            if p == "ontop" or p == "inside":
-                loc[a[1]] = a
-            elif p == "holding":
-                held = a[1]
-        return cls(held, loc)
-
-    def after(self, add: Iterable[Atom], removed: Iterable[Atom], *, in_place: bool = False) -> "_Where":
-        """The index after a step (a new object unless ``in_place``)."""
-        held, loc = self.held, (self.loc if in_place else self.loc.copy())
-        for a in removed:
-            p = a[0]
-            if p == "holding":
-                held = None
-            elif (p == "ontop" or p == "inside") and loc.get(a[1]) == a:
-                del loc[a[1]]
-        for a in add:
-            p = a[0]
-            if p == "holding":
-                held = a[1]
-            elif p == "ontop" or p == "inside":
-                loc[a[1]] = a
-        if in_place:
-            self.held = held
-            return self
-        return _Where(held, loc)
-
-
-class _Layered:
-    """The where-index of a plan on a large scene: the plan's changes over the initial index
-    (shared, never written), so a plan does not copy an entry per object.  ``None`` above marks
-    an entry removed.  The mapping methods the plan loop and :class:`_Where` use."""
-
-    __slots__ = ("base", "top")
-
-    def __init__(self, base: Mapping[str, Atom], top: dict[str, Atom | None] | None = None) -> None:
-        self.base = base
-        self.top: dict[str, Atom | None] = {} if top is None else top
-
-    def get(self, key: str, default: Any = None) -> Any:
-        top = self.top
-        if key in top:
-            v = top[key]
-            return default if v is None else v
-        return self.base.get(key, default)
-
-    def __contains__(self, key: object) -> bool:
-        return self.get(key, _MISSING) is not _MISSING  # type: ignore[arg-type]
-
-    def __getitem__(self, key: str) -> Atom:
-        v = self.get(key, _MISSING)
-        if v is _MISSING:
-            raise KeyError(key)
-        return v
-
-    def __setitem__(self, key: str, value: Atom) -> None:
-        self.top[key] = value
-
-    def __delitem__(self, key: str) -> None:
-        self[key]  # KeyError when absent, as a dict's
-        self.top[key] = None
-
-    def pop(self, key: str, default: Any = None) -> Any:
-        v = self.get(key, _MISSING)
-        if v is _MISSING:
-            return default
-        self.top[key] = None
-        return v
-
-    def copy(self) -> "_Layered":
-        return _Layered(self.base, dict(self.top))
-
-
-class _LayeredState:
-    """The state of a plan on a large scene: the start state (shared, never written) and the atoms
-    the plan toggled, those added that were not in it and those deleted that were, so a plan does
-    not copy 600k atoms to change a dozen.  The set operations the plan loop uses; the final state
-    is ``start ^ toggled`` (:meth:`frozen`), made only when a caller reads it."""
-
-    __slots__ = ("start", "toggled")
-
-    def __init__(self, start: frozenset[Atom]) -> None:
-        self.start = start
-        self.toggled: set[Atom] = set()
-
-    def __contains__(self, atom: object) -> bool:
-        return (atom in self.toggled) is not (atom in self.start)
-
-    def __ge__(self, other: Iterable[Atom]) -> bool:  # other <= self
-        return all(a in self for a in other)
-
-    def __rsub__(self, other: Iterable[Atom]) -> frozenset[Atom]:  # other - self
-        return frozenset(a for a in other if a not in self)
-
-    def __rand__(self, other: Iterable[Atom]) -> frozenset[Atom]:  # other & self
-        return frozenset(a for a in other if a in self)
-
-    def isdisjoint(self, other: Iterable[Atom]) -> bool:
-        return not any(a in self for a in other)
-
-    def _toggle(self, atom: Atom) -> None:
-        t = self.toggled
-        if atom in t:
-            t.remove(atom)
-        else:
-            t.add(atom)
-
-    def difference_update(self, atoms: Iterable[Atom]) -> None:
-        for a in atoms:
-            if a in self:
-                self._toggle(a)
-
-    def update(self, atoms: Iterable[Atom]) -> None:
-        for a in atoms:
-            if a not in self:
-                self._toggle(a)
-
-    def frozen(self) -> frozenset[Atom]:
-        s = set(self.start)  # (start ^ toggled would walk all of start into a copy of toggled)
-        s ^= self.toggled
-        return frozenset(s)
-
-    def __iter__(self) -> Iterator[Atom]:
-        return iter(self.frozen())
-
-    def __len__(self) -> int:
-        return len(self.start) + sum(-1 if a in self.start else 1 for a in self.toggled)
-
-
-#: a plan from a state of more atoms than this works on a :class:`_LayeredState` over it instead
-#: of a copy (about 8k nodes; below, a set copy costs less than the layer's Python-level checks)
-LAYER_ATOMS = 50_000
-
-#: a plan on a where-index of more objects than this layers its changes over it (:class:`_Layered`)
-#: instead of copying it: a dict copy of 100k entries costs more than the plan's steps
-LAYER_AT = 20_000
-
-_PICK, _PLACE, _FIXED = 0, 1, 2
-_MISSING: Any = object()
-
-
-class _Fast:
-    """A command the plan loop has read before: how to ground it, and its groundings so far
-    (keyed by what the grounding depends on: see :meth:`Verifier._record`)."""
-
-    __slots__ = ("kind", "x", "name", "held", "command", "by", "fixed")
-
-    def __init__(self, kind: int, x: str, name: str, held: str | None, command: str) -> None:
-        self.kind, self.x, self.name, self.held, self.command = kind, x, name, held, command
-        self.by: dict[Any, _Applied] = {}
-        self.fixed: Grounded | None = None
-
-
-#: predicates whose atoms the scene graph, the ΔSG or the gripper show
-_VISIBLE = frozenset((*SG_RELATIONS, *PREDICATE_STATES, "holding", "handempty", "beside"))
-
-
-class _Seen:
-    """Every atom that held so far in a plan: the start state and what the steps added (a set of
-    the additions only, so a plan on a 100k-atom state does not copy it)."""
-
-    __slots__ = ("start", "new")
-
-    def __init__(self, start: frozenset[Atom]) -> None:
-        self.start = start
-        self.new: set[Atom] = set()
-
-    def __contains__(self, atom: object) -> bool:
-        return atom in self.new or atom in self.start
-
-
-class _Applied:
-    """A ground action applied in full: its sets, ΔSG, the change to the goal count and to
-    the where-index, precomputed for the plan loop.  The ΔSG's holding change assumes the
-    gripper held ``held_before``, which is why the held object is part of a record's key."""
-
-    __slots__ = ("ok", "pre", "add", "fresh", "delete", "text", "delta", "moved", "net_sat", "loc_set", "loc_del",
-                 "held_after")
-
-    def __init__(self, g: Grounded, held_before: str | None, v: "Verifier") -> None:
-        self.pre, self.add, self.delete, self.text = g.pre, g.add, g.delete, g.text
-        #: the adds that must be new for the record to describe the step: those the scene graph,
-        #: the gripper or the goal count can see (re-adding a true ``clear`` changes nothing of
-        #: them: a pick from a table that stays clear keeps the fast path)
-        sign = v._goal_sign
-        self.fresh = frozenset(a for a in g.add if a[0] in _VISIBLE or a in sign)
-        self.ok = g.type_error is None and not g.placeholders and bool(g.add or g.delete)
-        held_after = held_before
-        for a in g.delete:
-            if a[0] == "holding":
-                held_after = None
-        for a in g.add:
-            if a[0] == "holding":
-                held_after = a[1]
-        self.held_after = held_after
-        new_loc = {a[1]: a for a in g.add if a[0] in ("ontop", "inside")}
-        self.loc_set = tuple(new_loc.items())
-        self.loc_del = tuple(a[1] for a in g.delete if a[0] in ("ontop", "inside") and a[1] not in new_loc)
-        #: the objects whose ontop/inside atom the action changes
-        #: (only those with beside edges in the scene matter for ΔSG: an edge changes through its ends)
-        self.moved = tuple(o for o in {a[1]: None for a in (*g.add, *g.delete) if a[0] in ("ontop", "inside")}
-                           if o in v._beside)
-        self.net_sat = sum(sign.get(a, 0) for a in g.add) - sum(sign.get(a, 0) for a in g.delete)
-        if self.ok:
-            added_edges, removed_edges, states = v._edges_and_states(g.add, g.delete)
-            self.delta = Delta(added_edges, removed_edges, states, v._holding_change(held_before, held_after))
-        else:
-            self.delta = _EMPTY
 
 
 class Verifier:
@@ -502,7 +277,7 @@ class Verifier:
         schema = self._schemas[name]
         grounder = self._grounders.get(name)
         if grounder is None:
-            grounder = self._grounders[name] = _grounder_of(schema)
+            grounder = self._grounders[name] = grounder_of(schema)
         # once per (schema, args): _grounded caches the result
         pre, add, delete = grounder(args) if len(args) == schema.arity else schema.ground(args)
         # (state − delete) ∪ add: an atom an action both deletes and adds stays true
@@ -752,86 +527,109 @@ class Verifier:
 
     def _step(self, state: State, proposal: str | Mapping[str, Any] | Parsed, *, index: int,
               seen: "set[Atom] | frozenset[Atom] | _Seen", where: "_Where | None", in_place: bool = False) -> StepResult:
-        """One step; with ``in_place`` (the plan loop), ``state`` is a set and ``where`` an index
-        that are both updated in place instead of copied."""
+        """The reference path of one step: parse → refuse what is not an action of this scene →
+        ground → check the preconditions → apply (ΔSG) or explain what is unmet → score.  With
+        ``in_place`` (the plan loop), ``state`` is a set and ``where`` an index that are both
+        updated in place instead of copied."""
         parsed = proposal if isinstance(proposal, Parsed) else self.parse(proposal)
-        goal = self.problem.goal
         # the step as written (a whole reply stays whole; the command read from it is ``command``)
         text = proposal if isinstance(proposal, str) else parsed.text
         if where is None:
             where = _Where.of(state)
+        refused = self._refusal(parsed, state)
+        if refused is not None:
+            valid, err, msg, command, suggestion = refused
+            return self._result(index, text, state, where, valid, err, msg, command=command, suggestion=suggestion)
+        cmd = parsed.command
+        g = self.ground(cmd, state, where)  # type: ignore[arg-type]
+        verb = VERB_TEXT[cmd.verb] if isinstance(cmd, Command) else cmd.name  # type: ignore[union-attr]
+        command = str(cmd)
+        if isinstance(cmd, Command) and cmd.held is not None and where.held != self._ids.get(cmd.held):
+            a = ("holding", self._ids[cmd.held])  # "place X on Y" names X: the gripper must hold it
+            kind = ErrorKind.MISSING_STEP if a not in seen else ErrorKind.WRONG_ORDER
+            sentence = self.explain(a, state, verb)
+            return self._result(index, text, state, where, False, kind, sentence, command=command, action=g.text,
+                                unmet=(Unmet(_atom_text(a), sentence, kind),))
+        if g.type_error is not None:
+            return self._result(index, text, state, where, False, ErrorKind.AFFORDANCE, g.type_error,
+                                command=command, action=g.text)
+        if g.pre <= state and not g.placeholders:
+            return self._apply(index, text, command, g, state, where, in_place)
+        err, unmet = self._failure(g, state, seen, verb)
+        return self._result(index, text, state, where, False, err, "; ".join(u.sentence for u in unmet),
+                            command=command, action=g.text, unmet=unmet)
 
-        def report(valid: bool, err: ErrorKind | None, msg: str, *, command: str | None = None,
-                   action: str | None = None, unmet: tuple[Unmet, ...] = (), delta: Delta = _EMPTY,
-                   new: State = state, suggestion: str | None = None, after: "_Where | None" = None,
-                   added: frozenset[Atom] = frozenset()) -> StepResult:
-            prog, sat = self.score(new)
-            return StepResult(StepReport(index, text, command, action, valid, True, err, msg, unmet, delta, prog, sat,
-                                         suggestion), new, after or where, added)
+    def _result(self, index: int, text: str, state: "State | set[Atom]", where: _Where, valid: bool,
+                err: ErrorKind | None, msg: str, *, command: str | None = None, action: str | None = None,
+                unmet: tuple[Unmet, ...] = (), suggestion: str | None = None) -> StepResult:
+        """A step that changes nothing: its report, scored on the unchanged state."""
+        prog, sat = self.score(state)
+        return StepResult(StepReport(index, text, command, action, valid, True, err, msg, unmet, EMPTY, prog, sat,
+                                     suggestion), state, where, frozenset())
 
+    def _refusal(self, parsed: Parsed, state: "State | set[Atom]"
+                 ) -> tuple[bool, ErrorKind | None, str, str | None, str | None] | None:
+        """(valid, error, message, command, suggestion) of a step that is settled before grounding —
+        unreadable, END, an unknown PDDL action or arity, a verb the domain lacks — else None."""
         if not parsed.ok:
             cmd_text = str(parsed.command) if parsed.command is not None else None
-            return report(False, _PARSE_KIND[parsed.status], parsed.message, command=cmd_text,
-                          suggestion=parsed.suggestion)
+            return False, _PARSE_KIND[parsed.status], parsed.message, cmd_text, parsed.suggestion
         cmd = parsed.command
-        assert cmd is not None
         if isinstance(cmd, Command) and cmd.verb == "end":
+            goal = self.problem.goal
             ok = goal is None or holds(goal, state)
-            return report(ok, None if ok else ErrorKind.PREMATURE_END,
-                          "END: the goal holds" if ok else "END, but the goal does not hold yet", command="END")
+            return (ok, None if ok else ErrorKind.PREMATURE_END,
+                    "END: the goal holds" if ok else "END, but the goal does not hold yet", "END", None)
         if isinstance(cmd, PDDLCall):
             schema = self._schemas.get(cmd.name)
             if schema is None:
                 from gsr_sym._suggest import did_you_mean
 
-                return report(False, ErrorKind.UNKNOWN_ACTION,
-                              f"unknown action '{cmd.name}'{did_you_mean(cmd.name, self._schemas)}")
+                return (False, ErrorKind.UNKNOWN_ACTION,
+                        f"unknown action '{cmd.name}'{did_you_mean(cmd.name, self._schemas)}", None, None)
             if len(cmd.args) != schema.arity:
-                return report(False, ErrorKind.ARITY, f"{cmd.name} takes {schema.arity} argument(s), "
-                              f"got {len(cmd.args)}")
+                return (False, ErrorKind.ARITY, f"{cmd.name} takes {schema.arity} argument(s), got {len(cmd.args)}",
+                        None, None)
         if isinstance(cmd, Command) and cmd.verb == "place_next_to" and "place-next-to" not in self._schemas:
-            return report(False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
-                          "'place next to'; use place on", command=str(cmd))
-        g = self.ground(cmd, state, where)
-        verb = VERB_TEXT[cmd.verb] if isinstance(cmd, Command) else cmd.name
-        command = str(cmd)
-        if isinstance(cmd, Command) and cmd.held is not None:
-            held = where.held
-            if held != self._ids.get(cmd.held):
-                a = ("holding", self._ids[cmd.held])
-                kind = ErrorKind.MISSING_STEP if a not in seen else ErrorKind.WRONG_ORDER
-                sentence = self.explain(a, state, verb)
-                return report(False, kind, sentence, command=command, action=g.text,
-                              unmet=(Unmet(_atom_text(a), sentence, kind),))
-        if g.type_error is not None:
-            return report(False, ErrorKind.AFFORDANCE, g.type_error, command=command, action=g.text)
-        if g.pre <= state and not g.placeholders:
-            add = g.add - state
-            removed = g.delete & state
-            if not add and not removed:
-                return report(True, ErrorKind.ADDITIONAL_STEP, "every effect already holds", command=command,
-                              action=g.text)
-            moved = {a[1]: where.loc.get(a[1]) for a in (*add, *removed) if a[0] in ("ontop", "inside")}
-            held_before = where.held
-            after = where.after(add, removed, in_place=in_place)
-            delta = self._delta(add, removed, held_before, moved, after)
-            if in_place:
-                state.difference_update(removed)  # type: ignore[attr-defined]
-                state.update(add)  # type: ignore[attr-defined]
-                new = state
-            else:
-                new = (state - removed) | add
-            prog, sat = self.score(new)
-            return StepResult(StepReport(index, text, command, g.text, True, True, None, "ok", (), delta, prog, sat),
-                              new, after, add)
+            return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
+                    "'place next to'; use place on", str(cmd), None)
+        return None
+
+    def _apply(self, index: int, text: str, command: str, g: Grounded, state: "State | set[Atom]", where: _Where,
+               in_place: bool) -> StepResult:
+        """An applicable step: ``(state − delete) ∪ add``, its ΔSG and the new score (an
+        ``additional_step`` when every effect already holds)."""
+        add = g.add - state
+        removed = g.delete & state
+        if not add and not removed:
+            return self._result(index, text, state, where, True, ErrorKind.ADDITIONAL_STEP,
+                                "every effect already holds", command=command, action=g.text)
+        moved = {a[1]: where.loc.get(a[1]) for a in (*add, *removed) if a[0] in ("ontop", "inside")}
+        held_before = where.held
+        after = where.after(add, removed, in_place=in_place)
+        delta = self._delta(add, removed, held_before, moved, after)
+        if in_place:
+            state.difference_update(removed)  # type: ignore[union-attr]
+            state.update(add)  # type: ignore[union-attr]
+            new = state
+        else:
+            new = (state - removed) | add
+        prog, sat = self.score(new)
+        return StepResult(StepReport(index, text, command, g.text, True, True, None, "ok", (), delta, prog, sat),
+                          new, after, add)  # type: ignore[arg-type]
+
+    def _failure(self, g: Grounded, state: "State | set[Atom]", seen: "set[Atom] | frozenset[Atom] | _Seen",
+                 verb: str) -> tuple[ErrorKind, tuple[Unmet, ...]]:
+        """Why an inapplicable step fails: its unmet preconditions in scene-graph words, each with
+        its kind (affordance, wrong order, missing step), and the step's error kind."""
         unmet_atoms = [a for a in g.pre if a not in state or any(x.startswith("?") for x in a[1:])]
-        unmet: list[Unmet] = []
         target = g.args[0] if g.args else ""
         if g.placeholders:  # what the state could not supply (nothing held, nowhere it stands) says it all
             unmet_atoms = [a for a in unmet_atoms if a[0] not in self._statics or not _has_var(a)] or unmet_atoms
         static_unmet = [a for a in unmet_atoms if a[0] in self._statics]
         if static_unmet:  # the kind of object is wrong: the fluent conditions say nothing more
             unmet_atoms = [a for a in static_unmet if a[0] != "guard"] or static_unmet
+        unmet: list[Unmet] = []
         for a in sorted(unmet_atoms, key=_unmet_order):
             if a[0] in self._statics:
                 kind = ErrorKind.AFFORDANCE
@@ -842,7 +640,7 @@ class Verifier:
             if a[0] == "closed" and g.schema is not None and g.schema.name == "open" and a[1] != target:
                 sentence = blocked_by(a[1], target, names=self._names)
             else:
-                sentence = self.explain(a, state, verb)
+                sentence = self.explain(a, state, verb)  # type: ignore[arg-type]
             unmet.append(Unmet(_atom_text(a), sentence, kind))
         placeholders = any(x.startswith("?") for a in (*g.add, *g.delete) for x in a[1:])
         if any(u.kind is ErrorKind.AFFORDANCE for u in unmet):
@@ -854,8 +652,7 @@ class Verifier:
             err = ErrorKind.WRONG_ORDER
         else:
             err = ErrorKind.MISSING_STEP
-        msg = "; ".join(u.sentence for u in unmet)
-        return report(False, err, msg, command=command, action=g.text, unmet=tuple(unmet))
+        return err, tuple(unmet)
 
     def parse(self, proposal: str | Mapping[str, Any]) -> Parsed:
         """Read a proposal against this scene's ids (a ground PDDL action may use PDDL names).
@@ -1002,7 +799,7 @@ class Verifier:
                 prog = steps[-1].progress if steps else init_prog
                 sat = steps[-1].satisfied if steps else False
                 msg = "after END: not checked" if halted is ErrorKind.AFTER_END else "not checked (stop mode)"
-                steps.append(StepReport(i, text, None, None, False, False, halted, msg, (), _EMPTY, prog, sat))
+                steps.append(StepReport(i, text, None, None, False, False, halted, msg, (), EMPTY, prog, sat))
                 continue
             if lits is not None and type(item) is str:
                 # the fast path: a well-formed command whose preconditions hold and whose effects
@@ -1064,38 +861,6 @@ def _with(args: tuple[str | None, ...], free: list[int], combo: tuple[str, ...])
     for i, c in zip(free, combo):
         full[i] = c
     return tuple(full)  # type: ignore[arg-type]
-
-
-_GROUNDERS: dict[Schema, Any] = {}
-
-
-def _grounder_of(schema: Schema) -> Any:
-    """The generated grounder of ``schema``, built once per process (generating one costs more
-    than grounding many times; the schemas of a domain are shared by all its problems)."""
-    hit = _GROUNDERS.get(schema)
-    if hit is None:
-        if len(_GROUNDERS) >= 4096:
-            _GROUNDERS.pop(next(iter(_GROUNDERS)))
-        hit = _GROUNDERS[schema] = _grounder(schema)
-    return hit
-
-
-def _grounder(schema: Schema) -> Any:
-    """``schema.ground`` as one generated function of the argument tuple: each atom is a tuple
-    display with the arguments at their positions (predicate names and constants are inserted
-    with ``repr``, so the source is only tuple and string literals).  Several times faster
-    than substituting through a binding per call, and the same sets."""
-    index = {var: i for i, (var, _) in enumerate(schema.params)}
-
-    def atom(a: Atom) -> str:
-        return "(" + "".join(f"a[{index[x]}], " if x in index else f"{x!r}, " for x in a[1:]).join(
-            (f"{a[0]!r}, ", "")) + ")"
-
-    def atoms(xs: tuple[Atom, ...]) -> str:
-        return "frozenset((" + "".join(atom(x) + ", " for x in xs) + "))"
-
-    source = f"lambda a: ({atoms(schema.pre)}, {atoms(schema.add)}, {atoms(schema.delete)})"
-    return eval(source, {"__builtins__": {}, "frozenset": frozenset})  # noqa: S307 (literals only)
 
 
 _ORDER = {"packable": 0, "support": 0, "container": 0, "openable": 0, "holding": 1, "handempty": 1}

@@ -54,3 +54,17 @@ def test_heavy_libraries_load_lazily(module):
             "print(sorted(heavy & set(sys.modules)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_every_top_level_module_has_a_layer():
+    """A new module cannot escape the contract by not being named in it."""
+    import tomllib
+
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    (contract,) = [c for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
+    named = {m.strip() for layer in contract["layers"] for m in layer.replace(":", "|").split("|")}
+    pkg = ROOT / "gsr_sym"
+    present = {p.stem for p in pkg.glob("*.py") if p.stem != "__init__"}
+    present |= {p.parent.name for p in pkg.glob("*/__init__.py")}
+    assert sorted(present - named) == []
+    assert sorted(named - present) == []

@@ -250,7 +250,7 @@ def test_the_plan_loop_fast_path_reports_what_step_by_step_checking_reports(seed
 @pytest.mark.parametrize("domain", ["gsr", "household"])
 def test_generated_grounders_give_the_schemas_own_sets(domain):
     from gsr_sym.resources import resolve_domain
-    from gsr_sym.verify import _grounder
+    from gsr_sym._grounder import _grounder
 
     d = resolve_domain(domain).domain
     for schema in d.schemas.values():

@@ -22,13 +22,14 @@ from __future__ import annotations
 import json
 import random
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any, Protocol
 
 from gsr_sym.actions import VERBS, VERB_TEXT
 from gsr_sym.tasks.generate import Task
 from gsr_sym.env.noise import observed_graph
 from gsr_sym.errors import GsrError
-from gsr_sym.scene_graph import Edge, from_dict
+from gsr_sym.scene_graph import Edge
 
 
 class Policy(Protocol):
@@ -158,29 +159,73 @@ class ReplayPolicy:
         return self._queue.pop(0) if self._queue else "END"
 
 
+def _planner(arg: str, seed: int) -> Policy:
+    return PlannerPolicy(arg or "fast-downward")
+
+
+def _random(arg: str, seed: int) -> Policy:
+    return RandomPolicy(seed)
+
+
+def _replay(arg: str, seed: int) -> Policy:
+    if not arg:
+        raise PolicyError("replay needs a file: replay:<path>")
+    return ReplayPolicy(arg)
+
+
+def _language_model(spec: str, seed: int) -> Policy:
+    from gsr_sym.policy.spec import make_lm_policy
+
+    return make_lm_policy(spec, seed=seed)
+
+
+#: The policy registry: a spec's kind (before the first ':') -> factory(argument, seed).  The
+#: language-model backends take the whole spec (their options follow a '?').  The bench, the
+#: runner and the trainers only look policies up here (:func:`make_policy`); a new backend is one
+#: entry (:func:`register_policy`, docs/architecture.md).
+POLICIES: dict[str, Callable[[str, int], Policy]] = {
+    "planner": _planner, "random": _random, "replay": _replay,
+    "hf": _language_model, "smollm2": _language_model, "openai": _language_model,
+}
+#: the kinds whose factory gets the whole spec rather than what follows the ':'
+_WHOLE_SPEC = {"hf", "smollm2", "openai"}
+_USAGE = {"planner": "planner:<engine>", "random": "random", "replay": "replay:<file>", "hf": "hf:<dir>",
+          "smollm2": "smollm2", "openai": "openai:<base_url>#<model>"}
+
+
+def register_policy(kind: str, factory: Callable[[str, int], Policy], *, usage: str | None = None,
+                    whole_spec: bool = False) -> None:
+    """Add a policy backend: ``make_policy("<kind>:<argument>", seed=s)`` then returns
+    ``factory(argument, s)`` (with ``whole_spec``, ``factory(spec, s)``).
+
+    Raises:
+        PolicyError: ``kind`` is taken or not a plain name.
+    """
+    if not kind.isidentifier():
+        raise PolicyError(f"a policy kind is a plain name, got {kind!r}")
+    if kind in POLICIES:
+        raise PolicyError(f"policy kind '{kind}' is taken")
+    POLICIES[kind] = factory
+    _USAGE[kind] = usage or f"{kind}:<argument>"
+    if whole_spec:
+        _WHOLE_SPEC.add(kind)
+
+
 def make_policy(spec: str, *, seed: int = 0) -> Policy:
-    """A policy from its name: ``planner:<engine>``, ``random``, ``replay:<file>``, or a language
-    model (``hf:<dir>``, ``smollm2``, ``openai:<base_url>#<model>``, with ``?mode=…``)."""
-    from gsr_sym.policy.spec import is_lm_spec
+    """A policy from its spec: ``planner:<engine>``, ``random``, ``replay:<file>``, a language
+    model (``hf:<dir>``, ``smollm2``, ``openai:<base_url>#<model>``, with ``?mode=…``), or a kind
+    added with :func:`register_policy`."""
+    kind, _, arg = spec.partition("?")[0].partition(":")
+    factory = POLICIES.get(kind)
+    if factory is None:
+        from gsr_sym._suggest import did_you_mean
 
-    if is_lm_spec(spec):
-        from gsr_sym.policy.spec import make_lm_policy
-
-        return make_lm_policy(spec, seed=seed)
-    kind, _, arg = spec.partition(":")
-    if kind == "planner":
-        return PlannerPolicy(arg or "fast-downward")
-    if kind == "random":
-        return RandomPolicy(seed)
-    if kind == "replay":
-        if not arg:
-            raise PolicyError("replay needs a file: replay:<path>")
-        return ReplayPolicy(arg)
-    from gsr_sym._suggest import did_you_mean
-
-    known = ["planner", "random", "replay", "hf", "smollm2", "openai"]
-    raise PolicyError(f"unknown policy '{spec}'{did_you_mean(kind, known)}; known: planner:<engine>, random, "
-                      "replay:<file>, hf:<dir>, smollm2, openai:<base_url>#<model>")
+        raise PolicyError(f"unknown policy '{spec}'{did_you_mean(kind, POLICIES)}; known: "
+                          + ", ".join(_USAGE[k] for k in POLICIES))
+    if kind in _WHOLE_SPEC:
+        return factory(spec, seed)
+    return factory(spec.partition(":")[2], seed)
 
 
-__all__ = ["PlannerPolicy", "Policy", "PolicyError", "RandomPolicy", "ReplayPolicy", "make_policy"]
+__all__ = ["POLICIES", "PlannerPolicy", "Policy", "PolicyError", "RandomPolicy", "ReplayPolicy", "make_policy",
+           "register_policy"]

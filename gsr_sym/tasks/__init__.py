@@ -15,6 +15,7 @@ import functools
 import json
 
 from gsr_sym.tasks.freeze import load_task
+from gsr_sym.tasks.scene_task import SceneTask, load_scene_task
 from gsr_sym.tasks.generate import CELLS, LEVELS, SEEDS_PER_CELL, SUITES, Task, UnknownCell, generate, task_id
 
 
@@ -56,5 +57,5 @@ def optimal_lengths() -> dict[str, int]:
     return best
 
 
-__all__ = ["CELLS", "LEVELS", "SEEDS_PER_CELL", "SUITES", "Task", "UnknownCell", "generate", "load_task",
-           "optimal_lengths", "select_cells", "task_id", "task_ids"]
+__all__ = ["CELLS", "LEVELS", "SEEDS_PER_CELL", "SUITES", "SceneTask", "Task", "UnknownCell", "generate", "load_scene_task",
+           "load_task", "optimal_lengths", "select_cells", "task_id", "task_ids"]
