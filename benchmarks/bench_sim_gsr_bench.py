@@ -24,12 +24,15 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--policy", default="planner:fast-downward")
     ap.add_argument("--out", default="results/sim-bench")
+    ap.add_argument("--per-cell", type=int, default=0, help="only the first N tasks of every cell (0: all 180)")
     args = ap.parse_args()
 
     from gsr_sym.bench import CELLS, task_ids
     from gsr_sym.bench.runner import run_bench
 
     tasks = task_ids()
+    if args.per_cell:
+        tasks = [t for cell in CELLS for t in [x for x in tasks if x.startswith(cell + "-")][:args.per_cell]]
     out = Path(args.out)
     t0 = time.perf_counter()
     sym = run_bench(args.policy, tasks, out=out / "symbolic", workers=args.workers, progress=False)
@@ -54,6 +57,11 @@ def main() -> int:
     mean = lambda cs, k: sum(c[k] * c["episodes"] for c in cs) / sum(c["episodes"] for c in cs)  # noqa: E731
     lines.append(f"| all | | {mean(ps, 'tp'):.3f} | {mean(ps, 'success_rate'):.3f} | {mean(ss, 'tp'):.3f} | "
                  f"{mean(ss, 'success_rate'):.3f} | {mean(ps, 'mean_steps'):.1f} |")
+    ph = phys.get("physics") or {}
+    if ph:
+        from gsr_sym.bench.runner import _physics_tables
+
+        lines += [""] + _physics_tables(ph)
     text = "\n".join(lines) + "\n"
     (out / "table.md").write_text(text, encoding="utf-8")
     print(text)

@@ -22,6 +22,8 @@ from gsr_sym.sim.world import FINGER_FORCE, PINCH_FORCE, SLIP_DIST, World
 
 CARRY = (0.0, -1.6, 0.0, -2.6, 0.0, 1.0, 0.785)  # tucked: the hand 5 cm ahead of the base, 47 cm up
 FRONT_REST = (0.0, 0.2, 0.0, -2.5, -2.85, 1.9, 0.75)  # the wrist flipped: the hand points forward, level
+CARRY_FRONT = (0.0, -0.2, 0.0, -2.0, 0.0, 1.8, 0.785)  # the hand ahead and up: room below it for a box
+CARRIES = (CARRY, CARRY_FRONT)
 VIA = (FRONT_REST, CARRY, (0.0, -0.6, 0.0, -2.6, -2.85, 1.6, 0.75))  # tried between two straight lines
 
 
@@ -180,25 +182,27 @@ class Engine:
             cause = w.grasp_lost[0]
             logs.append(WaypointLog(len(logs), "settle", "settle", "-", 0.0, 0.0, False, w.grasp_lost[1]))
         if cause is None and SKILLS.get(schema) in ("place_on", "place_inside") and len(args) > 1:
-            where = self._rests_on(args[0], args[1])
+            where = self._rests_on(args[0], args[1], "inside" if SKILLS[schema] == "place_inside" else "ontop")
             if where:
                 cause = "misplaced"
                 logs.append(WaypointLog(len(logs), "settle", "settle", "-", 0.0, 0.0, False, where))
         return ActionLog(command, SKILLS[schema], cause is None, cause, tuple(logs), w.sim_steps - steps0,
                          time.perf_counter() - t0, checker.checks, int(self.stats["ik_calls"] - ik0))
 
-    def _rests_on(self, obj: str, target: str) -> str:
-        """Why the released ``obj`` is not on or in ``target`` (its centre over the target's
-        footprint, its bottom no lower than the target's), or "" when it is."""
+    def _rests_on(self, obj: str, target: str, relation: str) -> str:
+        """Why the released ``obj`` is not ``relation`` ``target`` as Algorithm 1 reads the physics
+        (``gsr_sym.sim.extract``), or "" when it is."""
+        from gsr_sym.sim.extract import extract
+
         w = self.world
         if obj not in w.bodies or target not in w.bodies:
             return ""
+        sup = extract(w).support_of(obj)
+        if sup is not None and sup.relation == relation and sup.target == target:
+            return ""
         lo, hi = w.aabb(obj)
-        tlo, thi = w.aabb(target)
-        cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
-        if not (tlo[0] <= cx <= thi[0] and tlo[1] <= cy <= thi[1]) or lo[2] < tlo[2] - 0.01:
-            return f"{obj} came to rest at ({cx:.2f}, {cy:.2f}, {lo[2]:.2f}), not on or in {target}"
-        return ""
+        return (f"{obj} came to rest at ({(lo[0] + hi[0]) / 2:.2f}, {(lo[1] + hi[1]) / 2:.2f}, {lo[2]:.2f}): "
+                f"{sup or 'on nothing'}, not {relation} {target}")
 
     def _recover(self, wp, checker, f, i, ts, logs) -> bool:
         """An optional retreat that cannot be done: half the distance, else a planned tuck."""
@@ -256,6 +260,10 @@ class Engine:
                 if body is None:
                     continue
                 for c in w.p.getContactPoints(bodyA=body):
+                    if c[2] in checker.hand_only and body == w.robot and c[3] not in motion.HAND_LINKS \
+                            and c[8] < -COLLISION_DEPTH:
+                        hit.append(f"arm link {c[3]} on {w.node_of(c[2], c[4]) or c[2]} ({c[8] * 1000:.0f} mm)")
+                        return True
                     if c[8] < -COLLISION_DEPTH and c[2] not in allowed and c[2] != held:
                         hit.append(f"{w.node_of(c[2], c[4]) or c[2]} ({c[8] * 1000:.0f} mm)")
                         return True
@@ -273,7 +281,7 @@ class Engine:
     def _run(self, wp: skills.Waypoint, checker: motion.Checker) -> tuple[str, float, str]:
         w = self.world
         checker.allowed = self._touch_bodies(wp.touch)
-        checker.start_contacts, checker.start = frozenset(), None
+        checker.start_contacts, checker.start, checker.hand_only = frozenset(), None, frozenset()
         if wp.kind in ("base", "free"):  # a motion may leave what it starts touching, not go through it
             checker.start_contacts, checker.start = checker.touching() - checker.allowed, w.arm()
         if wp.kind == "base":
@@ -342,7 +350,11 @@ class Engine:
         """Tuck the arm (a planned, checked motion), then drive the base along a 2D path around the
         furniture, collision-checked every 3 cm with the whole robot and watched while it moves."""
         w = self.world
-        m = motion.plan_free(w, w.arm(), CARRY, checker, seed=self.seed, via=VIA)
+        m = motion.Motion((), "none", 0.0, 0.0)
+        for carry in CARRIES:  # a wide held thing (a box) is carried out in front
+            m = motion.plan_free(w, w.arm(), carry, checker, seed=self.seed, via=VIA)
+            if m.ok:
+                break
         if not m.ok:
             raise _Fail("no_path", "base: the arm cannot tuck without a collision")
         self._track(m.path, checker)
@@ -351,7 +363,7 @@ class Engine:
         (x0, y0, z0), yaw0 = w.base_pose
         start = (x0, y0, z0, yaw0)
         goal = (pos[0], pos[1], pos[2], yaw)
-        path, how = motion.plan_base(w, start, goal)
+        path, how = motion.plan_base(w, start, goal, checker)
         if not path:
             raise _Fail("no_path", f"base: {how}")
         if not motion.check_base_path(w, path, checker):
@@ -425,6 +437,9 @@ class Engine:
         values = [q0 + (target - q0) * k / n for k in range(1, n + 1)]
         path = []
         hand_path = []
+        # the hand holds the handle; no other link of the arm may touch the articulated body
+        checker.hand_only = frozenset({art.body})
+        checker.allowed = checker.allowed - {art.body}
         with w.thinking():
             prev = w.arm()
             for k, v in enumerate(values):

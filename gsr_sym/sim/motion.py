@@ -24,6 +24,7 @@ Config = tuple[float, ...]
 #: Panda link pairs that touch in every configuration (hand and fingers, link 7 and the hand).
 ALWAYS_TOUCHING = frozenset({(6, 8), (7, 9), (7, 10), (8, 9), (8, 10), (9, 10), (7, 8), (6, 9), (6, 10), (5, 7)})
 PENETRATION = 0.001   # m: deeper contact is a collision
+HAND_LINKS = frozenset({7, 8, 9, 10, 11})  # link 7's flange, the hand, the fingers, the grasp frame
 NEAR_START = 0.15     # rad: how far from its start a motion may still touch what it started touching
 
 
@@ -119,6 +120,7 @@ class Checker:
     allowed: frozenset[int] = frozenset()      # bodies the robot and the held object may touch
     start_contacts: frozenset[int] = frozenset()  # bodies touched at the start: allowed near ``start`` only
     start: Config | None = None
+    hand_only: frozenset[int] = frozenset()    # bodies only the hand and fingers may touch (a held handle's)
     checks: int = 0
     seconds: float = 0.0
     last: list[str] = field(default_factory=list)
@@ -146,6 +148,9 @@ class Checker:
                 pair = (min(c[3], c[4]), max(c[3], c[4]))
                 if pair in ALWAYS_TOUCHING or abs(c[3] - c[4]) <= 1:
                     continue
+            elif other in self.hand_only:
+                if c[3] in HAND_LINKS:
+                    continue
             elif other == held or other in allowed:
                 continue
             ok = False
@@ -153,7 +158,9 @@ class Checker:
             break
         if ok and held is not None:
             for c in p.getContactPoints(bodyA=held):
-                if c[8] > -PENETRATION or c[2] in (w.robot, held) or c[2] in allowed:
+                if c[8] > -PENETRATION or c[2] == held or c[2] in allowed:
+                    continue
+                if c[2] == w.robot and c[4] in HAND_LINKS:  # the held thing touches the hand that holds it
                     continue
                 ok = False
                 self.last.append(f"held - body {c[2]}")
@@ -324,7 +331,8 @@ def _line_free(a, b, obstacles) -> bool:
     return all(_free_xy(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n, obstacles) for k in range(n + 1))
 
 
-def plan_base(world: World, start: BasePose, goal: BasePose) -> tuple[list[BasePose], str]:
+def plan_base(world: World, start: BasePose, goal: BasePose,
+              checker: "Checker | None" = None) -> tuple[list[BasePose], str]:
     """A 2D path of the base (x, y; the lift and the yaw interpolated along it) around the
     furniture footprints: the straight line when clear, else A* on a 5 cm grid, shortcut.
     Returns ([], why) when there is none."""
@@ -388,25 +396,65 @@ def plan_base(world: World, start: BasePose, goal: BasePose) -> tuple[list[BaseP
                 j -= 1
             xy.append(pts[j])
             k = j
-    total = sum(math.dist(a, b) for a, b in zip(xy, xy[1:])) or 1.0
-    out: list[BasePose] = []
+    return _drive(world, start, goal, xy, checker), "line" if len(xy) == 2 else f"a* ({len(xy) - 2} turns)"
+
+
+def _drive(world: World, start: BasePose, goal: BasePose, xy, checker: "Checker | None") -> list[BasePose]:
+    """Poses along the 2D path ``xy``: the base turns in place to face each segment (the tucked
+    arm's elbow trails behind it, the hand leads), drives it, and turns to the goal's yaw at the
+    end; each turn goes the way that is collision-free (both are tried when a checker is given).
+    The lift moves with the distance driven."""
+    total = sum(math.dist(a, b) for a, b in zip(xy, xy[1:]))
+    out: list[BasePose] = [start]
     run = 0.0
-    dyaw = _yaw_diff(start[3], goal[3])
+    yaw = start[3]
+
+    def z_at(d: float) -> float:
+        return start[2] + (goal[2] - start[2]) * (d / total if total > 1e-9 else 1.0)
+
+    def turn(to: float) -> None:
+        nonlocal yaw
+        x, y, z, _ = out[-1]
+        d = _yaw_diff(yaw, to)
+        options = [d, d - math.copysign(2 * math.pi, d)] if abs(d) > 1e-6 else [0.0]
+        chosen = options[0]
+        for opt in options:
+            n = max(1, math.ceil(abs(opt) / 0.1))
+            poses = [(x, y, z, yaw + opt * k / n) for k in range(1, n + 1)]
+            if checker is None or _poses_free(world, poses, checker):
+                chosen = opt
+                break
+        n = max(1, math.ceil(abs(chosen) / 0.1))
+        out.extend((x, y, z, yaw + chosen * k / n) for k in range(1, n + 1))
+        yaw = yaw + chosen
+
     for a, b in zip(xy, xy[1:]):
-        n = max(1, math.ceil(math.dist(a, b) / BASE_STEP))
-        for k in range(0 if not out else 1, n + 1):
-            f = (run + math.dist(a, b) * k / n) / total
-            out.append((a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n,
-                        start[2] + (goal[2] - start[2]) * f, start[3] + dyaw * f))
-        run += math.dist(a, b)
-    if len(out) == 1:
-        out.append(goal)
-    # a lift or turn in place: checked in steps too
-    if math.dist(start[:2], goal[:2]) < 1e-6:
-        n = max(1, math.ceil(max(abs(goal[2] - start[2]) / BASE_STEP, abs(dyaw) / 0.1)))
-        out = [(start[0], start[1], start[2] + (goal[2] - start[2]) * k / n, start[3] + dyaw * k / n)
-               for k in range(n + 1)]
-    return out, "line" if len(xy) == 2 else f"a* ({len(xy) - 2} turns)"
+        seg = math.dist(a, b)
+        if seg < 1e-6:
+            continue
+        if seg > 0.05:
+            turn(math.atan2(b[1] - a[1], b[0] - a[0]))
+        n = max(1, math.ceil(seg / BASE_STEP))
+        out.extend((a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n, z_at(run + seg * k / n), yaw)
+                   for k in range(1, n + 1))
+        run += seg
+    if abs(goal[2] - out[-1][2]) > 1e-6:  # a lift in place
+        x, y, z, _ = out[-1]
+        n = max(1, math.ceil(abs(goal[2] - z) / BASE_STEP))
+        out.extend((x, y, z + (goal[2] - z) * k / n, yaw) for k in range(1, n + 1))
+    turn(goal[3])
+    out[-1] = goal[:3] + (yaw,)
+    return out
+
+
+def _poses_free(world: World, poses, checker: "Checker") -> bool:
+    with world.thinking():
+        q = world.arm()
+        for x, y, z, yaw in poses:
+            world.set_base((x, y, z), yaw)
+            if not checker.valid(q):
+                return False
+    return True
 
 
 def check_base_path(world: World, path: Sequence[BasePose], checker: Checker) -> bool:

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from gsr_sym.sim.errors import SimError, SkillError
-from gsr_sym.sim.urdf import TRAY_WALL, drawer_handle, lid_tab
+from gsr_sym.sim.urdf import EAR_H, PANEL, TRAY_WALL, drawer_handle, ear_centre, lid_tab
 from gsr_sym.sim.world import World, container_slots, footprint
 
 Pose3 = tuple[tuple[float, float, float], tuple[float, float, float, float] | None]  # None: keep the hand's
@@ -33,9 +33,13 @@ BASE_REACH = 0.5     # m from the base to a top-down target
 BASE_CLEAR = 0.15    # m from a furniture edge to the base
 TORSO_BELOW = 0.25   # m: a top-down target at most this far above the base
 TOP_CONTACT = 0.008  # m: grasp frame above the top in a top contact grasp
+EAR_OPENING = 0.04   # m: the fingers' opening around a box's carry tab
+EAR_PINCH = 0.012    # m: the grasp frame below the carry tab's top
 MAX_OPENING = 0.08
 GRASP_DEPTH = 0.015  # m: the grasp frame below an item's top
 FINGER_ROOM = 0.016  # m: the fingers open this much wider than the thing they close on
+APPLIANCE_STRIP = 0.08  # m: an appliance's control strip beside its door (urdf.appliance_urdf)
+DOOR_SIDE = 0.30     # m: the base stands this far right of a door's handle
 FINGERTIP = 0.032    # m: the finger pads reach this far below the grasp frame (they must not touch the floor under)
 
 
@@ -143,6 +147,27 @@ def _top_grasp(world: World, node: str) -> tuple[tuple[float, float, float], flo
     return (cx, cy, z), min(MAX_OPENING, w + FINGER_ROOM), max(0.0, w - 0.004), False
 
 
+def _ear_grasp(world: World, node: str) -> tuple[tuple[float, float, float], tuple[float, ...]]:
+    """A box is too wide for the fingers: it is picked by one of its two carry handles (the one
+    nearer the robot's base), pinched from above across the bar."""
+    p = world.p
+    pos, orn = p.getBasePositionAndOrientation(world.bodies[node])
+    inertial = p.getDynamicsInfo(world.bodies[node], -1)[3]  # the base frame is its centre of mass
+    ip, io = p.invertTransform(inertial, (0, 0, 0, 1))
+    pos, orn = p.multiplyTransforms(pos, orn, ip, io)  # the URDF frame
+    bx, by = world.base_pose[0][:2]
+    best = None
+    for side in (1, -1):
+        c, _ = p.multiplyTransforms(pos, orn, ear_centre(world.sizes[node], side), (0, 0, 0, 1))
+        d = math.dist(c[:2], (bx, by))
+        if best is None or d < best[0]:
+            best = (d, c)
+    c = best[1]  # type: ignore[index]
+    yaw = p.getEulerFromQuaternion(orn)[2]
+    grasp = (c[0], c[1], c[2] + EAR_H / 2 - EAR_PINCH)
+    return grasp, (yaw + math.pi / 2, yaw - math.pi / 2)  # the fingers close along the box's x, across the tab
+
+
 def _yaws(world: World, node: str) -> tuple[float, ...]:
     """Symmetric top-down yaws of a box-shaped object, least wrist rotation first."""
     _, orn = world.pose(node)
@@ -190,8 +215,12 @@ def pick(world: World, obj: str, source: str | None) -> list[Waypoint]:
                 Waypoint("gripper", "close", width=max(0.0, w - 0.004), attach=obj, touch=touch),
                 Waypoint("cartesian", "lift", pose=((c[0], c[1], z_enter), o), touch=touch),
                 Waypoint("cartesian", "retreat", pose=((c[0], out_y, z_enter), o), touch=touch)]
-    point, opening, closed, contact = _top_grasp(world, obj)
-    yaws = _yaws(world, obj)
+    if world.kinds[obj] in ("box", "container"):
+        point, yaws = _ear_grasp(world, obj)
+        opening, closed, contact = EAR_OPENING, 0.0, False
+    else:
+        point, opening, closed, contact = _top_grasp(world, obj)
+        yaws = _yaws(world, obj)
     # reaching into a box the hand must not touch its walls; lifting out, the object leaves its bottom
     down_touch = frozenset({obj}) if source is not None and world.kinds.get(source) in ("box", "container") else touch
     base = base_for_top(world, point, _furniture_of(world, obj))
@@ -300,13 +329,20 @@ def place(world: World, target: str, relation: str) -> list[Waypoint]:
     r = p.getMatrixFromQuaternion(eo)
     yaw = math.atan2(r[3], r[0])
     yaws = tuple(sorted((yaw + k * math.pi / 2 for k in range(4)), key=lambda a: abs(a - yaw)))
+    # a thing held off-centre (a box by its handle): the hand goes where it puts the thing's centre
+    hlo, hhi = world.aabb(obj)
+    ep, _ = world.ee()
+    off = (ep[0] - (hlo[0] + hhi[0]) / 2, ep[1] - (hlo[1] + hhi[1]) / 2)
+    if math.hypot(*off) > 0.02:
+        x, y = x + off[0], y + off[1]
+        yaws = (yaw,)  # turning the hand would swing the thing round
     base = base_for_top(world, (x, y, z), _furniture_of(world, target))
     above = max(z + APPROACH, top + below + 0.06)
     return [Waypoint("base", "base", base=base),
             Waypoint("free", "preplace", pose=((x, y, above), level), yaws=yaws, probe=(0.0, 0.0, z - above),
                      probe_touch=down_touch),
             Waypoint("cartesian", "place", pose=((x, y, z), None), touch=down_touch),
-            Waypoint("gripper", "release", width=min(MAX_OPENING, held_w + FINGER_ROOM) if held_w < MAX_OPENING else 0.0,
+            Waypoint("gripper", "release", width=min(MAX_OPENING, held_w + FINGER_ROOM) if held_w < MAX_OPENING else MAX_OPENING,
                      detach=True, touch=touch),
             Waypoint("cartesian", "retreat", pose=((x, y, above), None), touch=touch)]
 
@@ -374,8 +410,11 @@ def _handle_pose(world: World, node: str, knob: bool) -> tuple[Pose3, str]:
         pos, _ = p.multiplyTransforms(ls[4], ls[5], drawer_handle(world.sizes[cab], len(parts), parts.index(node)),
                                       (0, 0, 0, 1))
         return (tuple(pos), front(p, math.pi / 2)), "front"  # a vertical bar: the fingers close along x
-    if art.role == "door":
-        return ((hi[0] - 0.03, lo[1] + 0.02, (lo[2] + hi[2]) / 2), front(p, math.pi / 2)), "front"
+    if art.role == "door":  # the handle on the door's free edge, turned with the door
+        ls = p.getLinkState(art.body, art.link, computeForwardKinematics=True)
+        wd = world.sizes[node][0] - APPLIANCE_STRIP
+        pos, _ = p.multiplyTransforms(ls[4], ls[5], (wd - 0.03, -PANEL - 0.02, 0.0), (0, 0, 0, 1))
+        return (tuple(pos), front(p, math.pi / 2)), "front"  # the hand level, facing +y (a bar at 46° still fits)
     return (((lo[0] + hi[0]) / 2, lo[1] + 0.015, (lo[2] + hi[2]) / 2), front(p, math.pi / 2)), "front"
 
 
@@ -405,7 +444,17 @@ def articulate(world: World, node: str, *, knob: bool, target: float) -> list[Wa
         travel = art.open_value if art.role == "drawer" else 0.0
         closed_y = pose[0][1] + (travel if world.joint_value(node, knob=knob) > travel / 2 else 0.0)
         offset = (0.70 if target > 0 else 0.74) if art.role == "drawer" else 0.55
-        base = base_for_front(world, pose[0], closed_y, offset=offset)
+        stand = pose[0]
+        if art.role == "door":  # the stand is the closed door's: the same for opening and closing
+            q = world.joint_value(node)
+            p.resetJointState(art.body, art.joint, 0.0)
+            stand = _handle_pose(world, node, knob)[0][0]
+            p.resetJointState(art.body, art.joint, q)
+            closed_y = stand[1]
+        base = base_for_front(world, stand, closed_y, offset=offset)
+        if art.role == "door":  # stand beside the door's sweep (it swings towards the robot, hinged on the left)
+            (bx, by, bz), byaw = base
+            base = ((bx + DOOR_SIDE, by, bz), byaw)
         pre = _shift_y(pose, -FRONT_APPROACH)
         back = (0.0, -0.05, 0.0)
     width = 0.028 if art.role in ("knob", "lid") else 0.019

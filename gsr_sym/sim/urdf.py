@@ -16,7 +16,7 @@ LID_OPEN = 1.60       # rad: a lid's angle when the box is open (past upright: i
 LID_MAX = 1.64
 DRAWER_OPEN = 0.30    # m: a drawer's travel when open
 DRAWER_MAX = 0.33
-DOOR_OPEN = 1.20      # rad
+DOOR_OPEN = 0.80      # rad (46°: wide enough for the hand; the extraction calls a door open past 0.35)
 KNOB_ON = 1.20        # rad: a switch knob's angle when the appliance is on
 KNOB_MAX = 1.5708
 
@@ -60,6 +60,18 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz: tuple, axis: tupl
             f'<dynamics damping="{damping}" friction="0.0"/></joint>')
 
 
+EAR_OUT = 0.05    # m: how far a box's carry tab sticks out of its wall
+EAR_T = 0.012     # m: the tab's thickness (what the fingers pinch)
+EAR_H = 0.02      # m: its height (its top is the box's top)
+
+
+def ear_centre(size: tuple[float, float, float], side: int) -> tuple[float, float, float]:
+    """Where a box's carry tab (side +1 or -1, along the box's y) is pinched, in its link frame:
+    1.5 cm in from the tab's outer end, at the tab's middle height."""
+    sx, sy, sz = size
+    return (0.0, side * (sy / 2 + EAR_OUT - 0.015), sz / 2 - EAR_H / 2)
+
+
 def lid_tab(size: tuple[float, float, float]) -> tuple[float, float, float]:
     """The handle tab's centre in the lid link's frame."""
     return (-size[0] - 0.02, 0.0, WALL / 2)
@@ -81,6 +93,11 @@ def box_urdf(size: tuple[float, float, float], rgba: tuple, *, lid: bool = True,
             _box((-sx / 2 + t / 2, 0, zc), (t, sy, hw), rgba, "b2"),
             _box((0, sy / 2 - t / 2, zc), (sx - 2 * t, t, hw), rgba, "b3"),
             _box((0, -sy / 2 + t / 2, zc), (sx - 2 * t, t, hw), rgba, "b4")]
+    # two carry tabs ("ears") on the +-y walls, flush with the top: a fin sticking out EAR_OUT,
+    # EAR_T thick, which two fingers pinch from above across its thickness (the hand stays above
+    # the lid; nothing stands above the top, so boxes still stack)
+    for s in (1, -1):
+        body.append(_box((0.0, s * (sy / 2 + EAR_OUT / 2), sz / 2 - EAR_H / 2), (EAR_T, EAR_OUT, EAR_H), rgba, f"e{s}"))
     parts = [_link("body", mass, body, (0, 0, -sz / 4))]
     joints: tuple[JointSpec, ...] = ()
     if lid:

@@ -53,7 +53,8 @@ FINGER_FORCE = 20.0    # N per finger (panda.urdf's effort limit)
 FINGER_SPEED = 0.2     # m/s (panda.urdf)
 MU = 0.9               # friction of items, boxes and finger pads
 PINCH_FORCE = 3.0      # N per finger: the light pinch of a lid's tab (it turns in the pads)
-SLIP_DIST = 0.015      # m: a held object this far from its grasp pose has slipped
+SLIP_DIST = 0.015      # m: a held object this far from its grasp pose (at the pads) has slipped
+SLIP_TURN = 0.2        # rad: ... or turned this far in the fingers
 LOST_STEPS = 12        # steps without two-finger contact before a grasp is lost
 
 
@@ -289,7 +290,7 @@ class World:
         else:
             cid = self.p.createConstraint(self.robot, EE_LINK, body, lk, self.p.JOINT_FIXED, [0, 0, 0], rp, [0, 0, 0],
                                           parentFrameOrientation=ro)
-        self.p.changeConstraint(cid, maxForce=2 * MU * force)  # what the two pads' friction can bear
+        self.p.changeConstraint(cid, maxForce=2 * MU * force, erp=0.8)  # what the two pads' friction can bear
         self.grasp = Grasp(node, body, cid, tuple(rp), tuple(ro), lk, point)  # type: ignore[arg-type]
         self.grasp_lost = None
         self._no_contact = 0
@@ -304,29 +305,37 @@ class World:
         return g.node
 
     def _watch_grasp(self) -> None:
-        """A held object is lost when a finger has not touched it for a while (``drop``) or it has
-        moved in the hand further than the pads' friction allows (``slip``)."""
+        """A held object is lost when neither finger has touched it for ``LOST_STEPS`` steps
+        (``drop``) or it has moved ``SLIP_DIST`` in the hand, further than the pads' friction
+        allows (``slip``).  (A grasp starts only with both fingers in contact; while it is carried,
+        one finger's contact may flicker as the platform moves, which is not a drop.)"""
         g = self.grasp
         if g is None:
             return
         l, r = self.finger_contacts(g.body, g.link if g.link >= 0 else None)
-        self._no_contact = 0 if (l and r) else self._no_contact + 1
+        self._no_contact = 0 if (l or r) else self._no_contact + 1
         hp, ho = self.ee()
         if g.point:
             s = self.p.getLinkState(g.body, g.link, computeForwardKinematics=True)
             info = self.p.getConstraintInfo(g.constraint)
             want, _ = self.p.multiplyTransforms(s[0], s[1], info[7], (0, 0, 0, 1))
             off = math.dist(want, hp)
-        else:
-            want, _ = self.p.multiplyTransforms(hp, ho, g.rel_pos, g.rel_orn)
+        else:  # where the hand should be, judged from the object's pose: the slip at the pads
             if g.link >= 0:
-                got = self.p.getLinkState(g.body, g.link, computeForwardKinematics=True)[0]
+                s = self.p.getLinkState(g.body, g.link, computeForwardKinematics=True)
+                op, oo = s[0], s[1]
             else:
-                got = self.p.getBasePositionAndOrientation(g.body)[0]
-            off = math.dist(want, got)
+                op, oo = self.p.getBasePositionAndOrientation(g.body)
+            ip, io = self.p.invertTransform(g.rel_pos, g.rel_orn)
+            want, wo = self.p.multiplyTransforms(op, oo, ip, io)
+            off = math.dist(want, hp)
+            d = abs(sum(a * b for a, b in zip(wo, ho)))
+            turn = 2 * math.acos(min(1.0, d))
+            if turn > SLIP_TURN:
+                off = max(off, SLIP_DIST + 1e-6)
         cause = None
         if self._no_contact > LOST_STEPS:
-            cause = ("drop", f"{g.node}: no contact with both fingers for {self._no_contact} steps")
+            cause = ("drop", f"{g.node}: no contact with either finger for {self._no_contact} steps")
         elif off > SLIP_DIST:
             cause = ("slip", f"{g.node}: {off * 1000:.0f} mm from its grasp (the pads' friction force exceeded)")
         if cause is not None:
@@ -676,7 +685,8 @@ def _table(p: Any, size: tuple[float, float, float], rgba: tuple, pos: list[floa
 def footprint(nid: str, sizes: dict, kinds: dict) -> tuple[float, float]:
     sx, sy, _ = sizes[nid]
     extra = 0.08 if kinds[nid] == "box" else 0.0  # an open lid leans past the +y edge
-    return sx + CLEARANCE, sy + CLEARANCE + extra
+    ears = 2 * urdf.EAR_OUT if kinds[nid] in ("box", "container") else 0.0  # the carry handles
+    return sx + CLEARANCE + ears, sy + CLEARANCE + extra + ears
 
 
 def _pack(things: list[str], sizes: dict, kinds: dict, width: float, depth: float,
