@@ -470,7 +470,7 @@ def run_within(work, seconds: float):
         raise
     stop()  # it has written everything: reap it (and anything it left running)
     if not chunks:
-        raise RuntimeError("the planning process ended without an answer")
+        raise PlanningError("the planning process ended without an answer (it was killed, perhaps for memory)")
     payload = pickle.loads(b"".join(chunks))
     if payload[0] == "ok":
         return payload[1]
