@@ -1,8 +1,9 @@
 """gsr-sym: scene graphs, PDDL meta-skills and a fast symbolic verifier for embodied reasoning.
 
-The import graph is one-way: scene graph -> pddl / compile -> verify -> (bench, data,
-rewards, policy, sim) -> cli.  Nothing imported here loads unified-planning,
-torch or pybullet.
+The import graph is one-way (docs/architecture.md): the core (scene graph -> pddl ->
+compile -> verify) -> planning -> bddl -> tasks -> sim -> env -> policy -> (bench, data,
+rewards) -> train -> cli, checked by import-linter in the tests.  Nothing imported here loads
+unified-planning, torch or pybullet.
 """
 
 from gsr_sym import scene_graph

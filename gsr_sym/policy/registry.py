@@ -173,6 +173,18 @@ def _replay(arg: str, seed: int) -> Policy:
     return ReplayPolicy(arg)
 
 
+def _random_rank(arg: str, seed: int) -> Policy:
+    from gsr_sym.policy.floors import random_rank
+
+    return random_rank(arg, seed)
+
+
+def _lookahead(arg: str, seed: int) -> Policy:
+    from gsr_sym.policy.floors import lookahead
+
+    return lookahead(arg, seed)
+
+
 def _language_model(spec: str, seed: int) -> Policy:
     from gsr_sym.policy.spec import make_lm_policy
 
@@ -184,12 +196,13 @@ def _language_model(spec: str, seed: int) -> Policy:
 #: runner and the trainers only look policies up here (:func:`make_policy`); a new backend is one
 #: entry (:func:`register_policy`, docs/architecture.md).
 POLICIES: dict[str, Callable[[str, int], Policy]] = {
-    "planner": _planner, "random": _random, "replay": _replay,
+    "planner": _planner, "random": _random, "replay": _replay, "random-rank": _random_rank, "lookahead": _lookahead,
     "hf": _language_model, "smollm2": _language_model, "openai": _language_model,
 }
 #: the kinds whose factory gets the whole spec rather than what follows the ':'
 _WHOLE_SPEC = {"hf", "smollm2", "openai"}
-_USAGE = {"planner": "planner:<engine>", "random": "random", "replay": "replay:<file>", "hf": "hf:<dir>",
+_USAGE = {"planner": "planner:<engine>", "random": "random", "replay": "replay:<file>", "random-rank": "random-rank",
+          "lookahead": "lookahead:1|2", "hf": "hf:<dir>",
           "smollm2": "smollm2", "openai": "openai:<base_url>#<model>"}
 
 
@@ -201,7 +214,7 @@ def register_policy(kind: str, factory: Callable[[str, int], Policy], *, usage: 
     Raises:
         PolicyError: ``kind`` is taken or not a plain name.
     """
-    if not kind.isidentifier():
+    if not kind or not all(c.isalnum() or c in "_-" for c in kind) or not kind[0].isalpha():
         raise PolicyError(f"a policy kind is a plain name, got {kind!r}")
     if kind in POLICIES:
         raise PolicyError(f"policy kind '{kind}' is taken")
