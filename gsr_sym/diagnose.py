@@ -353,12 +353,11 @@ def _explain(problem: Problem, g: Ground, reached: set[Atom], deleted: set[Atom]
     return first
 
 
-def _capacity(problem: Problem, g: Ground, w: _Words) -> list[Finding]:
+def _capacity(problem: Problem, g: Ground, w: _Words, ok=lambda x: True) -> list[Finding]:
     """Goal conjuncts that put more things on (or into) one thing than it holds, or one thing in two places."""
     out: list[Finding] = []
     on: dict[str, list[str]] = {}
     inn: dict[str, list[str]] = {}
-    where: dict[str, list[str]] = {}
     states: dict[Atom, bool] = {}
     for c in _conjuncts(g):
         if not isinstance(c, Lit):
@@ -366,10 +365,8 @@ def _capacity(problem: Problem, g: Ground, w: _Words) -> list[Finding]:
         a = c.atom
         if c.positive and a[0] == "ontop":
             on.setdefault(a[2], []).append(a[1])
-            where.setdefault(a[1], []).append(w.lit(a))
         elif c.positive and a[0] == "inside":
             inn.setdefault(a[2], []).append(a[1])
-            where.setdefault(a[1], []).append(w.lit(a))
         if a[0] in _COMPLEMENT:
             key = ("opened" if a[0] in ("opened", "closed") else "turned-on", *a[1:])
             want = (a[0] in ("opened", "turned-on")) == c.positive
@@ -390,11 +387,70 @@ def _capacity(problem: Problem, g: Ground, w: _Words) -> list[Finding]:
         if cap and len(things) > cap:
             out.append(Finding(f"(inside … {w.name(ctr)})", "capacity",
                                f"the goal puts {len(things)} things inside {w.name(ctr)}, and a {cat.name} holds {cap}"))
-    for thing, lits in sorted(where.items()):
-        if len(set(lits)) > 1:
-            out.append(Finding(lits[1], "conflict", f"the goal also asks for {lits[0]}; {w.name(thing)} is in one "
-                                                    "place at a time"))
+    # one place at a time: what each conjunct forces of a thing's place (a set of (relation, target)),
+    # intersected over the conjuncts
+    forced: dict[str, tuple[set[tuple[str, str]], Ground]] = {}
+    for c in _conjuncts(g):
+        for thing in sorted({lit.atom[1] for lit in _lits(c) if lit.positive and lit.atom[0] in ("ontop", "inside")}):
+            places = _places(c, thing, ok)
+            if places is None:
+                continue
+            if thing in forced:
+                before, first = forced[thing]
+                both = before & places
+                if not both:
+                    out.append(Finding(_text(c, w, ok), "conflict",
+                                       f"the goal also asks for {_text(first, w)}; {w.name(thing)} is in one place "
+                                       "at a time"))
+                    continue
+                forced[thing] = (both, first)
+            else:
+                forced[thing] = (places, c)
     return out
+
+
+def _places(g: Ground, thing: str, ok=lambda x: True) -> set[tuple[str, str]] | None:
+    """The places (relation, target) ``g`` allows ``thing`` to be in, or None when it says nothing;
+    alternatives that ``ok`` says no plan reaches are left out."""
+    if isinstance(g, Lit):
+        if g.positive and g.atom[0] in ("ontop", "inside") and g.atom[1] == thing:
+            return {(g.atom[0], g.atom[2])}
+        return None
+    if isinstance(g, All):
+        got = [p for p in (_places(c, thing, ok) for c in g.children) if p is not None]
+        if not got:
+            return None
+        out = set(got[0])
+        for p in got[1:]:
+            out &= p
+        return out
+    if isinstance(g, Any_):
+        out: set[tuple[str, str]] = set()
+        for c in g.children:
+            if not ok(c):
+                continue
+            p = _places(c, thing, ok)
+            if p is None:
+                return None
+            out |= p
+        return out
+    return None
+
+
+def _text(g: Ground, w: "_Words", ok=lambda x: True, limit: int = 160) -> str:
+    """A ground formula in node ids; of an ``or``, only the alternatives ``ok`` keeps."""
+    def rec(x: Ground) -> str:
+        if isinstance(x, Lit):
+            return w.lit(x.atom, x.positive)
+        if isinstance(x, Const):
+            return "(and)" if x.value else "(or)"
+        kids = [c for c in x.children if isinstance(x, All) or ok(c)] or list(x.children)  # type: ignore[union-attr]
+        if len(kids) == 1:
+            return rec(kids[0])
+        return f"({'and' if isinstance(x, All) else 'or'} {' '.join(rec(c) for c in kids)})"
+
+    t = rec(g)
+    return t if len(t) <= limit else t[: limit - 1] + "…"
 
 
 def diagnose(problem: Problem) -> Diagnosis:
@@ -402,12 +458,13 @@ def diagnose(problem: Problem) -> Diagnosis:
     if problem.goal is None:
         return Diagnosis((), False)
     w = _Words(problem)
-    findings = _capacity(problem, problem.goal, w)
-    hard = any(f.kind in ("capacity", "conflict") for f in findings)
     try:
         reached, deleted = reachable(problem)
     except _TooLarge:
-        return Diagnosis(tuple(findings), hard, complete=False)
+        findings = _capacity(problem, problem.goal, w)
+        return Diagnosis(tuple(findings), any(f.kind in ("capacity", "conflict") for f in findings), complete=False)
+    findings = _capacity(problem, problem.goal, w, lambda x: _ok(x, reached, deleted, problem.init))
+    hard = any(f.kind in ("capacity", "conflict") for f in findings)
     if _ok(problem.goal, reached, deleted, problem.init):
         return Diagnosis(tuple(findings), hard)
     return Diagnosis(tuple(_explain(problem, problem.goal, reached, deleted, w)) + tuple(findings), True)

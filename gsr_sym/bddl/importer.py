@@ -165,6 +165,7 @@ class _Build:
     goal_names: set[str] = field(default_factory=set)  # every name the goal mentions (regions get nodes)
     in_goal: bool = False  # reading the goal: a drop weakens it
     resolved: dict[Any, Any] = field(default_factory=dict)  # a BDDL category's mapping (and colour), once
+    moved: set[str] = field(default_factory=set)  # BDDL categories the goal places somewhere
     impossible: dict[str, str] = field(default_factory=dict)  # goal atoms of a state the thing lacks -> why
     trivial: list[Dropped] = field(default_factory=list)  # goal literals that hold whatever happens
 
@@ -192,6 +193,7 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household", *,
     b = _Build(task, load_map(bundle))
     b.declared = {d.name for d in task.objects}
     b.goal_names = _names_in(task.goal) if task.goal is not None else set()
+    b.moved = _moved(task)
     for d in task.objects:
         _declare(b, d)
     for r in task.regions:
@@ -205,6 +207,7 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household", *,
             _init(b, lit)
     for lit in later:
         _init_relative(b, lit)
+    _rooms(b)
     goal = "(and)"
     if task.goal is not None:
         b.in_goal = True
@@ -251,7 +254,10 @@ def _node_id(b: _Build, name: str, node: Any) -> str:
 
 
 def _declare(b: _Build, d: Declared) -> None:
-    if _SYNSET.sub("", d.category).lower() == "agent":
+    agent = ("agent", d.category)
+    if agent not in b.resolved:
+        b.resolved[agent] = _SYNSET.sub("", d.category).lower() == "agent"
+    if b.resolved[agent]:
         b.dropped.append(Dropped(d.name, "the robot is not a node of the scene graph",
                                  f"{b.task.source}:{d.line}:{d.col}"))
         return
@@ -259,7 +265,7 @@ def _declare(b: _Build, d: Declared) -> None:
     # dropped object is itself dropped, so (exists …) over it imposes nothing instead of being false
     b.by_category.setdefault(d.category.lower(), []).append(d.name)
     if d.category not in b.resolved:
-        b.resolved[d.category] = b.table.resolve(d.category)
+        b.resolved[d.category] = b.table.resolve(d.category, moved=d.category.lower() in b.moved)
     found = b.resolved[d.category]
     if found is None:
         b.dropped.append(Dropped(d.name, f"no category of the taxonomy fits '{d.category}'; add it to "
@@ -450,6 +456,54 @@ def _anchor(b: _Build, r: Region) -> dict[str, str]:
                 and lit.items[1].text == found[0] and lit.items[2].text == r.full_name:  # type: ignore[union-attr]
             return {}
     return {"side": _SIDES[words[-1]], "anchor": b.refs[found[0]].node}
+
+
+def _rooms(b: _Build) -> None:
+    """BEHAVIOR's fixed furniture stands on the floor of its room: ``(inroom x kitchen)`` with one
+    floor in the kitchen puts x on it (an edge no action changes), so "next to x" is "on that floor"."""
+    rooms: dict[str, list[str]] = {}
+    for lit in b.task.init:
+        if lit.head == "inroom" and len(lit.items) == 3 and all(isinstance(x, Sym) for x in lit.items[1:]):
+            ref = b.refs.get(lit.items[1].text)  # type: ignore[union-attr]
+            if ref is not None and ref.role == "object":
+                rooms.setdefault(lit.items[2].text.lower(), []).append(ref.node)  # type: ignore[union-attr]
+    for nodes in rooms.values():
+        floors = [n for n in nodes if b.cats[n] == "floor"]
+        if len(floors) != 1:
+            continue
+        for n in nodes:
+            cat = b.table.category(b.cats[n])
+            if n != floors[0] and n not in b.edges and not cat.movable and cat.kind == "furniture" \
+                    and cat.name not in ("floor", "region"):
+                b.edges[n] = ("ontop", floors[0])
+
+
+def _moved(task: BddlTask) -> set[str]:
+    """The BDDL categories (lower case) of what the goal places: the first argument of its
+    ontop/inside/nextto/under literals, an instance or a quantified variable."""
+    if task.goal is None:
+        return set()
+    cat_of = {d.name: d.category.lower() for d in task.objects}
+    out: set[str] = set()
+    stack: list[tuple[Expr, dict[str, str]]] = [(task.goal, {})]
+    while stack:
+        e, env = stack.pop()
+        head = e.head or ""
+        if head in ("forall", "exists", "forn", "forpairs"):
+            env = dict(env)
+            for spec in e.items[1:]:
+                if isinstance(spec, Expr) and len(spec.items) >= 3 and isinstance(spec.items[-1], Sym) \
+                        and isinstance(spec.items[-2], Sym) and spec.items[-2].text == "-":
+                    for v in spec.items[:-2]:
+                        if isinstance(v, Sym):
+                            env[v.text] = spec.items[-1].text.lower()
+        elif head in _ON | _IN | {"nextto", "under"} and len(e.items) == 3 and isinstance(e.items[1], Sym):
+            a = e.items[1].text
+            cat = env.get(a) or cat_of.get(a[1:] if a.startswith("?") else a)
+            if cat:
+                out.add(cat)
+        stack.extend((x, env) for x in e.items if isinstance(x, Expr))
+    return out
 
 
 def _names_in(e: Expr | Sym) -> set[str]:

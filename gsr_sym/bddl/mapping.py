@@ -49,7 +49,7 @@ class BddlMap:
     bundle: DomainBundle
     source: str
 
-    def resolve(self, bddl_category: str) -> tuple[Entry, str] | None:
+    def resolve(self, bddl_category: str, *, moved: bool = False) -> tuple[Entry, str] | None:
         """(entry, how it was found) for a BDDL category, or None when nothing fits.
 
         ``how`` is ``mapping table``, ``same name``, ``last words`` or ``a word``.
@@ -62,7 +62,7 @@ class BddlMap:
             kb = knowledge()
             syn = kb.get(bddl_category) if kb is not None else None
             if syn is not None:
-                return self.by_knowledge(syn)
+                return self.by_knowledge(syn, moved=moved)
         if c in self.entries:
             return self.entries[c], "mapping table"
         if c in tax:
@@ -83,31 +83,38 @@ class BddlMap:
             return Entry("thing"), "not in BEHAVIOR's knowledge base: a graspable thing"
         return None
 
-    def by_knowledge(self, syn: "Synset") -> tuple[Entry, str] | None:
+    def by_knowledge(self, syn: "Synset", *, moved: bool = False) -> tuple[Entry, str] | None:
         """A synset of BEHAVIOR's knowledge base: the table's entry or the taxonomy's category of its own
         name, then of its nearest hypernym whose category affords what the synset's abilities say
         (fixed or graspable, fillable, openable, toggleable), then the generic category of those
         abilities (a household ``thing``, ``vessel``, ``surface``, ``cupboard`` …); substances are
-        ``substance``.  None only when the taxonomy has no such category (the gsr domain)."""
+        ``substance``.  None only when the taxonomy has no such category (the gsr domain).
+
+        The table is read by the synset's own name (or, for an entry keyed by a whole synset such as
+        ``dish.n.02``, by that synset, so one word's other senses do not match); hypernyms match
+        taxonomy categories by name.  ``moved``: the goal places it, so a ``sceneObject`` that a goal
+        moves (a lawn chair carried into the garden) is taken as graspable."""
         from gsr_sym.bddl.knowledge import lemma
 
         tax = self.bundle.taxonomy.categories
         if syn.substance:
             return (Entry("substance"), "knowledge base: a substance") if "substance" in tax else None
+        fixed = syn.fixed and not moved
+        note = " (fixed in BEHAVIOR's scenes, but the goal moves it)" if syn.fixed and moved else ""
         for i, name in enumerate((syn.name, *syn.hypernyms)):
             word = lemma(name)
-            entry = self.entries.get(word)
-            if entry is not None and (i == 0 or _agrees(syn, tax[entry.category])):
-                return entry, "mapping table" if i == 0 else f"mapping table, hypernym {name}"
-            if word in tax and _agrees(syn, tax[word]):
-                return Entry(word), "same name" if i == 0 else f"hypernym {name}"
-        fixed = syn.fixed
+            entry = self.entries.get(name) or (self.entries.get(word) if i == 0 else None)
+            if entry is not None and _agrees(syn, tax[entry.category], fixed):
+                return entry, ("mapping table" if i == 0 else f"mapping table, hypernym {name}") + note
+            if word in tax and _agrees(syn, tax[word], fixed):
+                return Entry(word), ("same name" if i == 0 else f"hypernym {name}") + note
         key = ("fillable" in syn.abilities, "openable" in syn.abilities, "toggleable" in syn.abilities)
         generic = (_FIXED if fixed else _MOVABLE)[key]
         if generic not in tax:
             return None
-        said = ", ".join(("fixed" if a == "sceneObject" else a) for a in syn.profile()) or "graspable, nothing else"
-        return Entry(generic), f"knowledge base abilities ({said})"
+        said = ", ".join(("fixed" if a == "sceneObject" else a) for a in syn.profile()
+                         if a != "sceneObject" or fixed) or "graspable, nothing else"
+        return Entry(generic), f"knowledge base abilities ({said}){note}"
 
     @property
     def name(self) -> str:
@@ -130,13 +137,13 @@ _MOVABLE = {(False, False, False): "thing", (True, False, False): "vessel", (Tru
 _MADE = frozenset({"region", "compartment", "drawer", "lid", "substance"})
 
 
-def _agrees(syn: "Synset", cat: Category) -> bool:
+def _agrees(syn: "Synset", cat: Category, fixed: bool) -> bool:
     """Whether a taxonomy category affords what the synset's abilities say: fixed things are not
     graspable (and graspable ones are), fillable is a container, openable opens, toggleable switches."""
     if cat.name in _MADE or cat.kind == "part":
         return False
     ab = syn.abilities
-    return (syn.fixed != cat.movable and ("fillable" in ab) == cat.container and ("openable" in ab) == cat.openable
+    return (fixed != cat.movable and ("fillable" in ab) == cat.container and ("openable" in ab) == cat.openable
             and ("toggleable" in ab) == cat.switchable)
 
 

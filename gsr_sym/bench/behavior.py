@@ -129,12 +129,16 @@ def check_file(path: str | Path, *, timeout: float = 60.0) -> dict[str, Any]:
     return {"file": str(path), "status": "ok", "why": "", "length": res.length}
 
 
-def measure(files: Sequence[str | Path] | None = None, *, timeout: float = 60.0) -> dict[str, Any]:
-    """Every activity through :func:`check_file`; the counts by status."""
+def measure(files: Sequence[str | Path] | None = None, *, timeout: float = 60.0, progress=None) -> dict[str, Any]:
+    """Every activity through :func:`check_file`; the counts by status (``progress(row)`` after each)."""
     from gsr_sym.bddl.knowledge import activity_files
 
     paths = list(files) if files is not None else activity_files()
-    rows = [check_file(p, timeout=timeout) for p in paths]
+    rows = []
+    for p in paths:
+        rows.append(check_file(p, timeout=timeout))
+        if progress is not None:
+            progress(rows[-1])
     counts = Counter(r["status"] for r in rows)
     return {"activities": len(rows), "ok": counts.get("ok", 0), "by_status": dict(sorted(counts.items())),
             "rows": rows}
@@ -147,9 +151,15 @@ def main(argv: Sequence[str] | None = None) -> int:  # pragma: no cover - the me
                                 description="import, plan and verify every BEHAVIOR-1K activity of the bddl package")
     p.add_argument("--timeout", type=float, default=60.0)
     p.add_argument("--out", help="write every row as JSON here")
+    p.add_argument("--progress", action="store_true", help="print each activity's status on stderr")
     p.add_argument("files", nargs="*")
     args = p.parse_args(argv)
-    m = measure(args.files or None, timeout=args.timeout)
+    import sys
+
+    def show(row: dict[str, Any]) -> None:
+        print(f"{Path(row['file']).parent.name}: {row['status']} {row['why'][:300]}", file=sys.stderr, flush=True)
+
+    m = measure(args.files or None, timeout=args.timeout, progress=show if args.progress else None)
     if args.out:
         Path(args.out).write_text(json.dumps(m, indent=1) + "\n")
     n = m["activities"]
