@@ -68,3 +68,23 @@ def test_every_top_level_module_has_a_layer():
     present |= {p.parent.name for p in pkg.glob("*/__init__.py")}
     assert sorted(present - named) == []
     assert sorted(named - present) == []
+
+
+@pytest.mark.parametrize("old, new", [("gsr_sym.bench.generate", "gsr_sym.tasks.generate"),
+                                      ("gsr_sym.bench.freeze", "gsr_sym.tasks.freeze"),
+                                      ("gsr_sym.bench.families", "gsr_sym.tasks.families"),
+                                      ("gsr_sym.bench.assets", "gsr_sym.tasks.assets"),
+                                      ("gsr_sym.bench.env", "gsr_sym.env.gym_env"),
+                                      ("gsr_sym.bench.noise", "gsr_sym.env.noise"),
+                                      ("gsr_sym.bench.policies", "gsr_sym.policy.registry"),
+                                      ("gsr_sym.policy.prompt", "gsr_sym.prompt")])
+def test_moved_modules_keep_their_old_names(old, new):
+    import importlib
+    import sys
+
+    moved = importlib.import_module(new)
+    importlib.import_module(old)
+    assert sys.modules[old] is moved
+    name = moved.__all__[0] if hasattr(moved, "__all__") else next(k for k in vars(moved) if not k.startswith("_"))
+    code = f"from {old} import {name} as a; from {new} import {name} as b; assert a is b"
+    subprocess.run([sys.executable, "-c", code], check=True)
