@@ -202,6 +202,28 @@ def test_plan_run_agrees_with_the_verifier_and_meets_the_goal():
     assert res.agreement == 1.0
 
 
+def test_a_pull_past_the_pads_friction_is_a_slip(world):
+    eng = Engine(world)
+    assert eng.execute("pick", ("blue_cube_1", "table")).success
+    body = world.bodies["blue_cube_1"]
+    for _ in range(60):  # 100 N down: more than the two pads' friction (2 x 0.9 x 20 N) can bear
+        if world.grasp is None:
+            break
+        world.p.applyExternalForce(body, -1, [0, 0, -100.0], [0, 0, 0], world.p.LINK_FRAME)
+        world.step(1)
+    assert world.grasp is None and world.grasp_lost[0] == "slip", world.grasp_lost
+
+
+def test_a_box_is_carried_by_its_tab():
+    task = load_task("sas-general-00")  # blue box on yellow box on red box
+    res = run_plan(task.problem(), ["pick blue_box", "place on table"], seed=0)
+    assert [s.agree for s in res.steps] == [True, True], [s.differences for s in res.steps]
+    assert all(s.action.success for s in res.steps)
+    close = next(w for w in res.steps[0].action.waypoints if w.name == "close")
+    assert "both fingers in contact" in close.detail
+    assert str(res.final_graph.support_of("blue_box")) == "blue_box ontop table"
+
+
 def test_agreement_is_undefined_without_an_executed_step():
     res = run_plan(load_task("sod-easy-00").problem(), ["place inside blue_box"])
     assert not any(s.executed for s in res.steps)

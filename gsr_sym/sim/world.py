@@ -108,11 +108,17 @@ class World:
     _no_contact: int = 0
     _thinking: bool = False
     _tmp: Any = field(default=None, repr=False)
+    _fast: Any = field(default=None, repr=False)
 
     # -- basic access ----------------------------------------------------------
     @property
     def p(self) -> Any:
-        return self.client
+        """The client, with its bound functions cached (``BulletClient`` makes a new partial on
+        every attribute access, a large share of the time in the per-step calls)."""
+        fast = self._fast
+        if fast is None or fast._client is not self.client:
+            fast = self._fast = _Cached(self.client)
+        return fast
 
     def node_of(self, body: int, link: int = -1) -> str | None:
         for nid, b in self.bodies.items():
@@ -367,6 +373,18 @@ class World:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class _Cached:
+    """Attribute access to a pybullet client that remembers what it looked up."""
+
+    def __init__(self, client: Any) -> None:
+        self._client = client
+
+    def __getattr__(self, name: str) -> Any:
+        value = getattr(self._client, name)
+        self.__dict__[name] = value
+        return value
 
 
 def body_aabb(p: Any, body: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
