@@ -435,3 +435,12 @@ def test_the_bounded_line_reader():
 
     with pytest.raises(GsrError, match="is a device"):
         list(iter_lines("/dev/zero"))
+
+
+def test_verify_errors_use_the_users_words_too(capsys, tmp_path):
+    p = tmp_path / "plan.json"
+    p.write_text(json.dumps({"scene": FLOOR_SCENE, "goal": "(turned-on bowl)", "plan": ["pick cube_1"]}))
+    line = one_error(*run(capsys, "verify", p)[::2], "'bowl' is a bowl", "needs an appliance")
+    assert "bowl_obj" not in line
+    rc, out, _ = run(capsys, "verify", p, "--json")
+    assert rc == 2 and "'bowl' is a bowl" in json.loads(out)["error"]["message"]

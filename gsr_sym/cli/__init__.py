@@ -178,6 +178,8 @@ def _verify(args: argparse.Namespace) -> int:
             stream = open_regular(args.jsonl, error=InputError)
             name, base = shown(args.jsonl), None
         for o in batch.jsonl(stream, name=name, base=base):
+            if o.error is not None:
+                o = _in_user_words(o)
             out.write(writer.line(o, key="line", value=o.line))
             out.flush()  # a harness reads each report as soon as its line is done
             if o.error is not None:
@@ -190,6 +192,8 @@ def _verify(args: argparse.Namespace) -> int:
     color = use_color()
     for i, path in enumerate(args.plan):
         o = batch.file(path)
+        if o.error is not None:
+            o = _in_user_words(o, path)
         status = worse(status, o.exit_code)
         if args.json:
             out.write(writer.line(o, key="file", value=o.source) if several
@@ -206,6 +210,43 @@ def _verify(args: argparse.Namespace) -> int:
             out.write(("\n" if several and i and not args.quiet else "") + text + "\n")
     return status
 
+
+
+def _in_user_words(o, path: str | None = None):
+    """``o`` with its error in the user's words (:func:`gsr_sym.explain.plain`): node ids for the
+    PDDL names the compiler gave them, read from the plan file's scene when there is a file, and
+    ``an`` before a vowel.  Only on the error path: verifying pays nothing for it."""
+    import dataclasses
+
+    from gsr_sym.explain import plain
+
+    exc = o.error
+    renamed: tuple = ({}, frozenset())
+    if path is not None and ("_obj" in exc.message or "_obj" in (exc.where or "")):
+        renamed = _renamed_of_plan(path)
+    message = plain(exc.message, renamed)
+    if message == exc.message:
+        return o
+    return dataclasses.replace(o, error=type(exc)(message, where=exc.where))
+
+
+def _renamed_of_plan(path: str) -> tuple:
+    """The renamed ids of a plan file's scene (empty when the file or its scene cannot be read)."""
+    from pathlib import Path
+
+    from gsr_sym._io import read_json
+    from gsr_sym.explain import renamed_ids
+    from gsr_sym.scene_graph import from_dict, load
+
+    try:
+        doc = read_json(path)
+        scene = doc.get("scene") if isinstance(doc, dict) else None
+        graph = from_dict(scene) if isinstance(scene, dict) else load(Path(path).parent / scene) \
+            if isinstance(scene, str) else None
+        domain = doc.get("domain", "gsr") if isinstance(doc.get("domain", "gsr"), str) else "gsr"
+        return renamed_ids(graph, domain) if graph is not None else ({}, frozenset())
+    except (GsrError, OSError, ValueError, TypeError):
+        return {}, frozenset()
 
 
 def _compile(args: argparse.Namespace) -> int:

@@ -286,7 +286,13 @@ def _read(path: str | Path) -> dict[str, Any]:
     """The table of a config file: through the bounded reader (regular files only, 1 MB), UTF-8, TOML."""
     from gsr_sym._io import read_toml
 
-    return read_toml(path, cap=MAX_CONFIG_BYTES, error=TrainError)
+    try:
+        return read_toml(path, cap=MAX_CONFIG_BYTES, error=TrainError)
+    except TrainError as exc:
+        if exc.message.startswith("cannot read: "):
+            raise TrainError("cannot read the config: " + exc.message.removeprefix("cannot read: "),
+                             where=exc.where) from None
+        raise
 
 
 def load_sft(path: str | Path, **overrides: Any) -> SFTConfig:
