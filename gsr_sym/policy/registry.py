@@ -19,7 +19,6 @@ A policy is anything with ``reset(task, observation, info)`` and
 
 from __future__ import annotations
 
-import json
 import random
 from pathlib import Path
 from collections.abc import Callable
@@ -137,11 +136,10 @@ class RandomPolicy:
 
 class ReplayPolicy:
     def __init__(self, path: str | Path) -> None:
+        from gsr_sym._io import read_json
+
         p = Path(path)
-        try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise PolicyError(f"cannot read the replay file: {exc}", where=str(p)) from None
+        data = read_json(p, error=PolicyError)  # bounded, strict: a FIFO or /dev/zero is refused unread
         if isinstance(data, dict) and "plan" in data and isinstance(data["plan"], list):
             self._plans: dict[str, list] | None = None
             self._single: list = data["plan"]
