@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -98,8 +99,12 @@ def run_grpo(cfg: GRPOConfig, *, max_steps: int | None = None, evaluate: bool = 
     init = load(cfg.init)
     evals: dict[str, Any] = {}
     eval_path = out / "eval.json"
-    if eval_path.is_file():
-        evals = json.loads(eval_path.read_text(encoding="utf-8"))
+    if os.path.lexists(eval_path):  # a resumed run's: bounded and strict, an object
+        from gsr_sym._io import read_json
+
+        evals = read_json(eval_path, cap=1 << 20, error=TrainError)
+        if not isinstance(evals, dict):
+            raise TrainError("expected a JSON object (delete it to evaluate again)", where=str(eval_path))
     if evaluate and "before" not in evals:
         evals["before"] = mean_total_reward(init, held, seed=t.seed, max_new_tokens=t.max_completion_length)
         write_atomic(eval_path, json.dumps(evals, indent=1) + "\n")
