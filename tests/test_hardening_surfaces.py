@@ -444,3 +444,10 @@ def test_verify_errors_use_the_users_words_too(capsys, tmp_path):
     assert "bowl_obj" not in line
     rc, out, _ = run(capsys, "verify", p, "--json")
     assert rc == 2 and "'bowl' is a bowl" in json.loads(out)["error"]["message"]
+
+
+def test_a_replay_file_is_read_through_the_bounded_reader(capsys, tmp_path):
+    os.mkfifo(tmp_path / "pipe.json")
+    for path, needle in ((tmp_path / "pipe.json", "FIFO"), (Path("/dev/zero"), "device")):
+        one_error(*run(capsys, "bench", "--policy", f"replay:{path}", "--task", "sod-easy-00",
+                       "--out", tmp_path / "r")[::2], needle)

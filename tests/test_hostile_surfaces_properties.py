@@ -317,3 +317,27 @@ def test_no_step_after_the_end_changes_the_state(env, actions):
         if terminated or truncated:
             ended_at = env.state
     assert ended_at is None or env.state == ended_at
+
+
+# -- bench: reading back a results file -------------------------------------------------------------
+
+EPISODE = {"task": "sod-easy-00", "cell": "sod-easy", "trial": 0, "noise": 0.0, "policy": "random", "progress": 0.5,
+           "success": False, "steps": 3, "ended": True, "replans": None, "reports": []}
+
+
+@PROFILE
+@given(lines=st.lists(st.one_of(st.just(json.dumps(EPISODE)), mutated(EPISODE).map(json.dumps),
+                                st.binary(max_size=40).map(lambda b: b.decode("latin-1")),
+                                st.just('{"task": "cut-off')), max_size=6))
+def test_a_results_file_reads_back_its_whole_episodes_and_skips_the_rest(lines):
+    from gsr_sym.bench.runner import Episode, _read_episodes
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "episodes.partial.jsonl")
+        with open(path, "w", encoding="latin-1") as fh:
+            fh.write("\n".join(ln.replace("\n", " ") for ln in lines))
+        from pathlib import Path
+
+        eps = _read_episodes(Path(path))
+    assert all(isinstance(e, Episode) for e in eps)
+    assert sum(1 for ln in lines if ln == json.dumps(EPISODE)) <= len(eps) <= len(lines)
