@@ -120,6 +120,11 @@ def run_bench(policy: str, tasks: Sequence[str], *, trials: int = 1, noise: Sequ
         settings["physics"] = True
     settings_path = out / "settings.json"
     final = out / "episodes.jsonl"
+    if os.path.lexists(partial) and (partial.is_symlink() or not partial.is_file()):
+        from gsr_sym.errors import GsrError, shown
+
+        raise GsrError("is not a regular file (a link, a FIFO or a device); remove it or use another --out",
+                       where=shown(str(partial)))
     if resume and _same_settings(settings_path, settings):
         for source in (final, partial):
             for ep in _read_episodes(source):
