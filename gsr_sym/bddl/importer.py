@@ -201,13 +201,14 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household", *,
     relative = "anchored" in bundle.domain.predicates
     later = []
     for lit in task.init:
-        if relative and (lit.head or "") in ("under", "nextto"):
+        if relative and (lit.head or "") in ("under", "nextto", "attached"):
             later.append(lit)  # after every On/In: they place only what nothing else places
         else:
             _init(b, lit)
+    _rooms(b, movable=False)  # fixed furniture on its room's floor first: "next to it" is on that floor
     for lit in later:
         _init_relative(b, lit)
-    _rooms(b)
+    _rooms(b, movable=True)   # then what nothing else places
     goal = "(and)"
     if task.goal is not None:
         b.in_goal = True
@@ -458,9 +459,11 @@ def _anchor(b: _Build, r: Region) -> dict[str, str]:
     return {"side": _SIDES[words[-1]], "anchor": b.refs[found[0]].node}
 
 
-def _rooms(b: _Build) -> None:
-    """BEHAVIOR's fixed furniture stands on the floor of its room: ``(inroom x kitchen)`` with one
-    floor in the kitchen puts x on it (an edge no action changes), so "next to x" is "on that floor"."""
+def _rooms(b: _Build, *, movable: bool) -> None:
+    """BEHAVIOR's things with a room and no place stand on the ground of their room: ``(inroom x
+    kitchen)`` with one floor in the kitchen puts x on it (for fixed furniture an edge no action
+    changes, so "next to x" is "on that floor").  The ground is a ``floor``, or else a fixed synset
+    under ``location.n.01`` (a lawn, a driveway)."""
     rooms: dict[str, list[str]] = {}
     for lit in b.task.init:
         if lit.head == "inroom" and len(lit.items) == 3 and all(isinstance(x, Sym) for x in lit.items[1:]):
@@ -468,14 +471,24 @@ def _rooms(b: _Build) -> None:
             if ref is not None and ref.role == "object":
                 rooms.setdefault(lit.items[2].text.lower(), []).append(ref.node)  # type: ignore[union-attr]
     for nodes in rooms.values():
-        floors = [n for n in nodes if b.cats[n] == "floor"]
+        floors = [n for n in nodes if b.cats[n] == "floor"] or [n for n in nodes if _ground(b, n)]
         if len(floors) != 1:
             continue
         for n in nodes:
             cat = b.table.category(b.cats[n])
-            if n != floors[0] and n not in b.edges and not cat.movable and cat.kind == "furniture" \
-                    and cat.name not in ("floor", "region"):
+            if n == floors[0] or n in b.edges or cat.movable != movable or cat.name in ("floor", "region", "substance"):
+                continue
+            if movable or cat.kind == "furniture":
                 b.edges[n] = ("ontop", floors[0])
+
+
+def _ground(b: _Build, node: str) -> bool:
+    from gsr_sym.bddl.knowledge import knowledge
+
+    bddl = str(b.nodes[node]["attributes"].get("bddl", ""))
+    kb = knowledge() if ".n." in bddl else None
+    syn = kb.get(bddl) if kb is not None else None
+    return syn is not None and syn.fixed and "location.n.01" in syn.hypernyms
 
 
 def _moved(task: BddlTask) -> set[str]:
@@ -526,6 +539,12 @@ def _init_relative(b: _Build, lit: Expr) -> None:
         return
     if a.node in b.edges:
         return  # placed already (BEHAVIOR also says where it stands): the relation adds nothing to say
+    if lit.head == "attached":  # a berry on its bush: it stands on what it hangs from, when that bears it
+        if not b.table.category(b.cats[t.node]).support:
+            b.drop(b.task.echo(lit), f"{t.node} is no support, and the domain has no attached relation", lit)
+            return
+        b.edges[a.node] = ("ontop", t.node)
+        return
     if lit.head == "nextto" and t.node in b.edges and b.edges[t.node][0] == "ontop":
         b.edges[a.node] = ("ontop", b.edges[t.node][1])
         return

@@ -61,8 +61,9 @@ class BddlMap:
 
             kb = knowledge()
             syn = kb.get(bddl_category) if kb is not None else None
-            if syn is not None:
-                return self.by_knowledge(syn, moved=moved)
+            found = self.by_knowledge(syn, moved=moved) if syn is not None else None
+            if found is not None:
+                return found  # else (a taxonomy without the generic categories: gsr) the name rules below
         if c in self.entries:
             return self.entries[c], "mapping table"
         if c in tax:
