@@ -482,8 +482,9 @@ def _bench(args: argparse.Namespace) -> int:
     from gsr_sym._io import check_output
 
     noise = _noise_rates(args.noise)
-    if args.trials > 10_000 or (args.workers or 1) > 256:
-        raise GsrError(f"--trials is at most 10000 and --workers at most 256, got {args.trials} and {args.workers}")
+    if args.trials > 10_000 or (args.workers or 1) > 256 or (args.max_steps or 1) > 100_000:
+        raise GsrError("--trials is at most 10000, --workers at most 256 and --max-steps at most 100000; "
+                       f"got {args.trials}, {args.workers} and {args.max_steps}")
     check_output(args.out, folder=True, what="--out")
     make_policy(args.policy)  # check the name before starting workers
     if args.suite == "behavior":  # BEHAVIOR-1K's activities of the bddl package (docs/import.md)
