@@ -415,13 +415,15 @@ def _plan(args: argparse.Namespace) -> int:
         from gsr_sym._io import check_output
 
         check_output(args.out, folder=False, what="--out")
-    graph = load(args.scene)
     from gsr_sym.diagnose import diagnose, infer_domain
 
-    if args.domain is None:
-        args.domain = infer_domain(graph, where=args.scene)
+    def work() -> tuple:  # in the child: reading a large scene is within the deadline too
+        graph = load(args.scene)
+        if args.domain is None:
+            args.domain = infer_domain(graph, where=args.scene)
+        return _search(graph), graph.to_dict(), args.domain
 
-    def work() -> PlanResult:
+    def _search(graph) -> PlanResult:
         with _naming(args.scene, graph, args.domain):
             problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction)
             found = diagnose(problem)  # why not, in scene-graph words (docs/planners.md)
@@ -433,19 +435,22 @@ def _plan(args: argparse.Namespace) -> int:
                 res = PlanResult(res.planner, res.status, (), (), res.seconds, found.message)
             return res
 
-    result = run_within(work, max(0.1, args.timeout - (time.monotonic() - t0)))
-    if result is None:
+    answer = run_within(work, max(0.1, args.timeout - (time.monotonic() - t0)))
+    if answer is None:
         result = PlanResult(args.planner, "timeout", (), (), time.monotonic() - t0,
                             f"no answer within --timeout {args.timeout:g} s (reading, grounding and search)")
+    else:
+        result, scene_dict, args.domain = answer
     if not result.solved:
-        print(f"error: {args.planner}: no plan ({result.status}{': ' + result.message if result.message else ''})",
+        print("error: " + _safe(f"{args.planner}: no plan ({result.status}"
+                                f"{': ' + result.message if result.message else ''})").replace("\n", " "),
               file=sys.stderr)
         return EXIT_FAIL
     if args.commands:
         text = "".join(c + "\n" for c in (*result.commands, "END"))
     else:
         doc = {"name": "plan", "description": f"{args.planner}: {result.length} steps in {result.seconds:.2f} s",
-               "domain": args.domain, "scene": graph.to_dict(),
+               "domain": args.domain, "scene": scene_dict,
                "goal": {"instruction": args.instruction, "pddl": goal} if args.instruction else goal,
                "plan": [*result.commands, "END"]}
         text = json.dumps(doc, indent=2) + "\n"
