@@ -331,7 +331,18 @@ def _ok(g: Ground, reached: set[Atom], deleted: set[Atom], init: frozenset[Atom]
 
 def _explain(problem: Problem, g: Ground, reached: set[Atom], deleted: set[Atom], w: _Words) -> list[Finding]:
     if isinstance(g, Const):
-        return [Finding("(or)", "unreachable", "the goal is false whatever happens")] if not g.value else []
+        if g.value:
+            return []
+        import re
+
+        static = problem.domain.static_predicates
+        found = []
+        for m in re.finditer(r"\(([^\s()]+)((?:\s+[^\s()?]+)*)\)", str(problem.goal_formula or "")):
+            atom = (m.group(1), *m.group(2).split())
+            if atom[0] in static and atom not in problem.init and atom[0] in problem.domain.predicates:
+                found.append(Finding(w.lit(atom), "unreachable", f"{w.lit(atom)} is false at the start and no action "
+                                     "changes it"))
+        return found or [Finding("(or)", "unreachable", "the goal is false whatever happens")]
     if isinstance(g, Lit):
         if g.positive:
             return [Finding(w.lit(g.atom), "unreachable", _why_unreached(problem, g.atom, reached, w))]

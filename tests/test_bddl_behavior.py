@@ -201,3 +201,16 @@ def test_reading_the_packages_activities():
     assert kb is not None and "fruit.n.01" in kb.get("apple.n.01").hypernyms
     im = import_task(read_bddl(next(f for f in files if f.parent.name == "bag_groceries")))
     assert im.goal.count("(inside ") == 8 and not im.weakened
+
+
+def test_folded_is_kept_as_written_and_said_unreachable():
+    from gsr_sym import compile_graph
+    from gsr_sym.diagnose import diagnose
+
+    text = STORE.split("(:goal")[0] + "(:goal (and (folded ?money.n.01_1))))"
+    im = _task(text)
+    assert im.goal == "(folded money_n_01_1)" and not im.weakened
+    d = diagnose(compile_graph(im.graph, "household", goal=im.goal))
+    assert d.unreachable and "(folded money_n_01_1) is false at the start and no action changes it" in d.message
+    im = _task(text.replace("(ontop money.n.01_1 lawn.n.01_1)", "(ontop money.n.01_1 lawn.n.01_1) (folded money.n.01_1)"))
+    assert "folded" in {n["id"]: n for n in im.scene["nodes"]}["money_n_01_1"]["states"]

@@ -116,3 +116,11 @@ def test_gsr_scenes_still_plan_over_gsr(capsys):
     assert main(["plan", "problems/examples/closed_box.scene.json", "--goal", "(inside red_cube_1 red_box)",
                  "--commands"]) == 0
     assert capsys.readouterr().out.split()[:2] == ["open", "red_box"]
+
+
+def test_a_fixed_state_the_start_lacks_is_named():
+    g = scene_graph.from_dict({"nodes": [{"id": "table", "category": "table"}, {"id": "towel_1", "category": "towel"}],
+                               "edges": [["towel_1", "ontop", "table"]]})
+    d = diagnose(compile_graph(g, "household", goal="(and (folded towel_1) (ontop towel_1 table))"))
+    assert d.unreachable and d.message == ("the goal cannot be reached: (folded towel_1): (folded towel_1) is false "
+                                           "at the start and no action changes it")

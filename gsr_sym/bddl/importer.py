@@ -31,7 +31,7 @@ _DIGITS = re.compile(r"[0-9]{1,6}")
 _ORDER = {"top_region": 0, "middle_region": 1, "bottom_region": 2}
 _ON = {"on", "ontop", "onfloor", "ontop_of"}
 _IN = {"in", "inside"}
-_STATE = {"open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
+_STATE = {"folded": ("folded", "folded"), "unfolded": ("unfolded", "unfolded"), "open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
           "turnon": ("on", "turned-on"), "toggled_on": ("on", "turned-on"), "turnoff": ("off", "turned-off")}
 _UNSUPPORTED = {"nextto": "the gsr domain has no next-to relation", "under": "the gsr domain has no under relation",
                 "touching": "the domain has no touching relation",
@@ -280,11 +280,15 @@ def _declare(b: _Build, d: Declared) -> None:
         node["attributes"]["wildcard"] = d.name  # BEHAVIOR: the category's other instances in the scene
     key = ("color", d.category)
     if key not in b.resolved:
-        b.resolved[key] = entry.color or next((w for w in d.category.lower().replace(".", "_").split("_")
-                                               if w in b.table.bundle.taxonomy.colors and w != entry.category), None)
-    color = b.resolved[key]
-    if color:
-        node["attributes"]["color"] = color
+        words = [w for w in d.category.lower().replace(".", "_").split("_")
+                 if w in b.table.bundle.taxonomy.colors and w != entry.category]
+        every = list(dict.fromkeys(([entry.color] if entry.color else []) + words))
+        b.resolved[key] = every
+    every = b.resolved[key]
+    if every:
+        node["attributes"]["color"] = every[0]
+        if len(every) > 1:  # white_yellow_mug: white and yellow (the compiler says has-color of each)
+            node["attributes"]["colors"] = " ".join(every)
     b.nodes[nid] = node
     b.cats[nid] = entry.category
     b.refs[d.name] = _Ref(nid, "object")
@@ -391,7 +395,7 @@ def _init(b: _Build, lit: Expr) -> None:
     if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _STATE:
         inner = args[0]
         neg = {"open": "close", "close": "open", "closed": "open", "turnon": "turnoff", "toggled_on": "turnoff",
-               "turnoff": "turnon"}[inner.head]  # type: ignore[index]
+               "turnoff": "turnon", "folded": "unfolded", "unfolded": "folded"}[inner.head]  # type: ignore[index]
         lit, head, args = inner, neg, inner.items[1:]
     if head in _ON | _IN and len(args) == 2:
         a, t = _ref(b, args[0]), _ref(b, args[1])
@@ -421,12 +425,13 @@ def _init(b: _Build, lit: Expr) -> None:
             return
         state = _STATE[head][0]
         cat = b.table.category(b.cats[x.node])
-        ok = cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")
+        ok = _has_state(b, cat, state)
         if not ok:
             b.drop(b.task.echo(lit), f"{x.node} is a {cat.name}, which has no '{state}' state in the {_dname(b)} domain", lit)
             return
         states = b.nodes[x.node]["states"]
-        pair = {"open": "closed", "closed": "open", "on": "off", "off": "on"}[state]
+        pair = {"open": "closed", "closed": "open", "on": "off", "off": "on", "folded": "unfolded",
+                "unfolded": "folded"}[state]
         if pair in states:
             states.remove(pair)
         if state not in states:
@@ -635,7 +640,11 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
         atom = f"({_STATE[head][1]} {x.node})"
         cat = b.table.category(b.cats[x.node])
         state = _STATE[head][0]
-        if not (cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")):
+        if state in ("folded", "unfolded") and "folded" not in b.table.bundle.domain.predicates:
+            b.weakened = True
+            b.drop(b.task.echo(e), f"the {_dname(b)} domain has no folded state; the goal no longer asks for it", e)
+            return None
+        if not _has_state(b, cat, state):
             b.impossible[atom] = (f"{x.node} is a {cat.name}, which is never {state} in the {_dname(b)} domain; "
                                   "the negation holds whatever happens")
         return atom
@@ -655,6 +664,13 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
     b.drop(b.task.echo(e), _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the {_dname(b)} domain has")
            + "; the goal no longer asks for it", e)
     return None
+
+
+def _has_state(b: _Build, cat: Any, state: str) -> bool:
+    """Whether things of ``cat`` have ``state`` in the domain (folded: anything, where the domain has it)."""
+    if state in ("folded", "unfolded"):
+        return "folded" in b.table.bundle.domain.predicates
+    return cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")
 
 
 def _dname(b: _Build) -> str:
