@@ -13,21 +13,12 @@ state and the earlier atoms carried by hand).  Both give the same reports
 from __future__ import annotations
 
 import argparse
-import time
+
+from bench_verify import median_time as best  # best of N after a warm-up, as bench_verify times
 
 from gsr_sym.compile import compile_graph
 from gsr_sym.random_scenes import random_goal, random_plan, random_scene
 from gsr_sym.verify import Verifier
-
-
-def best(fn, repeat: int) -> float:
-    fn()
-    out = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        out = min(out, time.perf_counter() - t)
-    return out
 
 
 def reference(verifier: Verifier, plan: list[str]) -> list:
