@@ -668,7 +668,7 @@ def _connect(factory: Any, mode: int) -> Any:
 
 
 #: joint friction (N or N m) of the passive articulated joints
-JOINT_FRICTION = {"drawer": 3.0, "lid": 0.05, "door": 1.0, "knob": 0.3}
+JOINT_FRICTION = {"drawer": 10.0, "lid": 0.05, "door": 1.0, "knob": 0.3}
 
 
 def hold_joint(p: Any, art: Articulation, force: float | None = None) -> None:
