@@ -214,3 +214,15 @@ def test_folded_is_kept_as_written_and_said_unreachable():
     assert d.unreachable and "(folded money_n_01_1) is false at the start and no action changes it" in d.message
     im = _task(text.replace("(ontop money.n.01_1 lawn.n.01_1)", "(ontop money.n.01_1 lawn.n.01_1) (folded money.n.01_1)"))
     assert "folded" in {n["id"]: n for n in im.scene["nodes"]}["money_n_01_1"]["states"]
+
+
+def test_import_plan_says_why_a_goal_cannot_be_reached(tmp_path, capsys):
+    src = tmp_path / "stuck.bddl"
+    src.write_text(STORE.split("(:goal")[0] + "(:goal (and (open ?checkout.n.03_1))))")
+    assert import_main([str(src), "--plan", "-o", str(tmp_path / "o")]) == 1
+    out = capsys.readouterr().out
+    assert "plan: unsolvable (the goal cannot be reached: (opened checkout_n_03_1): checkout_n_03_1 is a counter, " \
+           "which has no lid, door or drawer to open or close)" in out
+    report = json.loads((tmp_path / "o" / "stuck.import.json").read_text())
+    assert report["plan"]["diagnosis"][0]["literal"] == "(opened checkout_n_03_1)"
+    assert "driver exit code" not in out
