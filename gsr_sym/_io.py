@@ -328,6 +328,11 @@ def check_output(path: str | Path, *, folder: bool, error: type[GsrError] = GsrE
     if not folder and (p.name in ("", ".", "..") or raw.endswith(("/", os.sep))):
         raise error(f"{label}it names a folder; give a file name", where=where)
     st = status(p)
+    # the path as it will resolve once missing folders are made ("new/../x" is "x")
+    norm = Path(os.path.normpath(os.path.abspath(raw)))
+    if st is None and norm != p:
+        st = status(norm)
+        p = norm if st is not None else p
     if st is not None:
         if folder and not stat.S_ISDIR(st.st_mode):
             raise error(f"{label}it is a file, not a folder; give a folder (it is made if missing)", where=where)
@@ -340,6 +345,11 @@ def check_output(path: str | Path, *, folder: bool, error: type[GsrError] = GsrE
     probe = p if (folder and st is not None) else p.parent
     while status(probe) is None and probe != probe.parent:
         probe = probe.parent
+    nprobe = norm if (folder and st is not None) else norm.parent
+    while status(nprobe) is None and nprobe != nprobe.parent:
+        nprobe = nprobe.parent
+    if probe.is_dir() and not nprobe.is_dir():
+        probe = nprobe
     if not probe.is_dir():
         raise error(f"{label}it is under a file ({shown(str(probe))}), not a folder", where=where)
     if not os.access(probe, os.W_OK | os.X_OK):
