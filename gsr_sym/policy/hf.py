@@ -183,11 +183,9 @@ def _json_object(path: Path) -> None:
 
 
 def load(path: str | Path) -> HFModel:
-    """A model folder: a full checkpoint, or a peft LoRA adapter (``adapter_config.json``) over its base."""
-    import torch
-    from transformers import AutoModelForCausalLM, AutoTokenizer
+    """A model folder: a full checkpoint, or a peft LoRA adapter (``adapter_config.json``) over its base.
 
-    set_threads()
+    The folder and its policy and config files are checked first (bounded reads), before torch is imported."""
     from gsr_sym._io import read_json
     from gsr_sym.errors import shown
 
@@ -211,6 +209,10 @@ def load(path: str | Path) -> HFModel:
     for name in ("config.json", "adapter_config.json", "tokenizer_config.json", "generation_config.json"):
         if os.path.lexists(folder / name):  # read by transformers: first through the bounded reader
             _json_object(folder / name)
+    import torch
+    from transformers import AutoModelForCausalLM, AutoTokenizer
+
+    set_threads()
     try:
         if (folder / "adapter_config.json").is_file():
             from peft import AutoPeftModelForCausalLM
