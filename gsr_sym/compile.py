@@ -34,7 +34,7 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
 from gsr_sym._views import LARGE, IdMap, NameMap
-from gsr_sym.errors import CompileError, GoalError, shown
+from gsr_sym.errors import CompileError, GoalError, a_noun, shown
 from gsr_sym.pddl.domain import Atom, Domain
 from gsr_sym.pddl.formula import Formula, Ground, ground, is_conjunctive, parse_formula, to_pddl
 from gsr_sym.pddl.sexpr import SExpr
@@ -498,7 +498,7 @@ def _place_facts(b: _Build) -> None:
         s, t = name_list[i], name_list[j]
         if e.relation == "inside":
             if not cat_list[j].container:
-                raise CompileError(f"'{e.source} inside {e.target}': {e.target} is a {cat_list[j].name},"
+                raise CompileError(f"'{e.source} inside {e.target}': {e.target} is {a_noun(cat_list[j].name)},"
                                    " which cannot hold things inside", where=f"edge '{e}'")
             contained[s] = t
             inside_at[i] = 1
@@ -544,7 +544,7 @@ def _room_facts(b: _Build) -> None:
         for x, cap in caps.items():
             k = n_by.get(x, 0)
             if k > cap:
-                raise CompileError(f"{k} things {verb} {names[x]}; a {cats[names[x]].name} holds {cap}",
+                raise CompileError(f"{k} things {verb} {names[x]}; {a_noun(cats[names[x]].name)} holds {cap}",
                                    where=f"node '{names[x]}'")
             fluent.append((level, x, COUNTS[k]))
             static.extend((within, x, COUNTS[m]) for m in range(1, cap + 1))
@@ -557,7 +557,7 @@ def _gripper_facts(b: _Build) -> None:
     if held is not None:
         cat = b.cats[graph.holding]  # type: ignore[index]
         if not cat.movable:
-            raise CompileError(f"the robot holds {graph.holding}, a {cat.name} that cannot be moved", where="robot")
+            raise CompileError(f"the robot holds {graph.holding}, {a_noun(cat.name)} that cannot be moved", where="robot")
         b.fluent.append(("holding", held))
     else:
         b.fluent.append(("handempty",))
@@ -634,10 +634,10 @@ def _check_states(nid: str, states: Iterable[str], cat: Category) -> None:
     for word in ("open", "closed"):
         if word in states and not cat.openable:
             kind = "has no lid or door" if not cat.lidless else "has no lid (it is always open)"
-            raise CompileError(f"state '{word}': a {cat.name} {kind}", where=where)
+            raise CompileError(f"state '{word}': {a_noun(cat.name)} {kind}", where=where)
     for word in ("on", "off"):
         if word in states and not cat.switchable:
-            raise CompileError(f"state '{word}': a {cat.name} cannot be turned on or off", where=where)
+            raise CompileError(f"state '{word}': {a_noun(cat.name)} cannot be turned on or off", where=where)
 
 
 def _household_facts(b: _Build) -> None:

@@ -10,6 +10,11 @@ from __future__ import annotations
 ECHO_LIMIT = 200
 
 
+def a_noun(noun: str) -> str:
+    """``a cube``, ``an item``: the article a message puts before a type or category name."""
+    return f"{'an' if noun[:1].lower() in 'aeiou' else 'a'} {noun}"
+
+
 def shown(text: str, limit: int = ECHO_LIMIT) -> str:
     """``text`` made safe to echo: control, format and surrogate characters escaped
     (an id holding ``ESC[2J`` cannot clear the terminal), cut to ``limit`` characters.

@@ -9,12 +9,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 
 from gsr_sym.compile import PREDICATE_STATES
+from gsr_sym.errors import a_noun  # noqa: F401  (re-exported: the messages of verify and explain use it)
 from gsr_sym.pddl.domain import Atom
-
-
-def a_noun(noun: str) -> str:
-    """``a cube``, ``an item``."""
-    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 
 
 def _held(state: Iterable[Atom]) -> str | None:
@@ -91,7 +87,7 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         cap = sum(1 for a in state if a[0] == within and a[1] == x)
         if p in _UNCOUNTED:
             return (f"{w(x)} is {a_noun(types.get(x, '?'))}, which counts {what} (it holds {cap}); "
-                    f"{verb} is for a {kind} that does not count")
+                    f"{verb} is for {a_noun(kind)} that does not count")
         if p == within:
             return f"{w(x)} is {a_noun(types.get(x, '?'))}; it holds no {args[1].removeprefix('count')} things {where_}"
         if n >= cap and not verb.startswith("pick"):

@@ -429,7 +429,7 @@ def _short(value: Any) -> str:
     if isinstance(value, str):
         return repr(shown(value, 57))
     if isinstance(value, (dict, list)) and len(value) > 8:
-        return f"a {'list' if isinstance(value, list) else 'object'} of {len(value)} items"
+        return f"{'a list' if isinstance(value, list) else 'an object'} of {len(value)} items"
     try:
         text = json.dumps(value)
     except (ValueError, TypeError, RecursionError):

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from itertools import product
 
 from gsr_sym._suggest import did_you_mean
-from gsr_sym.errors import GoalError, PDDLError, shown
+from gsr_sym.errors import GoalError, PDDLError, a_noun, shown
 from gsr_sym.pddl.domain import Atom, Domain, parse_typed_list
 from gsr_sym.pddl.sexpr import SExpr, parse_sexprs
 
@@ -240,7 +240,7 @@ def _check(e: SExpr | str, domain: Domain, objects: Mapping[str, str], bound: di
             elif a not in objects:
                 raise GoalError(f"unknown object '{shown(a)}' in ({shown(head)} …){did_you_mean(a, objects)}", where=source)
             elif not domain.is_subtype(objects[a], ptype):
-                raise GoalError(f"'{shown(a)}' is a {objects[a]}, but ({shown(head)} …) needs a {ptype} there", where=source)
+                raise GoalError(f"'{shown(a)}' is {a_noun(objects[a])}, but ({shown(head)} …) needs {a_noun(ptype)} there", where=source)
 
 
 #: The most ground formulas a goal may expand to (the bindings of its quantifiers, summed over
