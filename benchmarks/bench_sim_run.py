@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -34,21 +36,26 @@ def main() -> int:
                                     "plan": ["pick blue_cube_1", "place inside blue_box", "END"]}), encoding="utf-8")
         rows = {}
         for frames in (False, True):
-            times = []
+            times, cpu = [], []
             for k in range(args.repeat):
                 cmd = [sys.executable, "-m", "gsr_sym", "sim", "run", str(plan), "--out", str(Path(tmp) / f"run{k}")]
                 if not frames:
                     cmd.append("--no-frames")
                 t0 = time.perf_counter()
+                c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
                 r = subprocess.run(cmd, capture_output=True, text=True)
+                c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
                 times.append(time.perf_counter() - t0)
+                cpu.append(c1.ru_utime - c0.ru_utime + c1.ru_stime - c0.ru_stime)
                 if r.returncode != 0:
                     print(r.stdout, r.stderr)
                     return 1
-            rows["with frames" if frames else "--no-frames"] = (min(times), statistics.median(times))
-    print("| sim run, pick-and-place | best s | median s |\n|---|---:|---:|")
-    for k, (best, med) in rows.items():
-        print(f"| {k} | {best:.2f} | {med:.2f} |")
+            rows["with frames" if frames else "--no-frames"] = (min(times), statistics.median(times),
+                                                                 statistics.median(cpu))
+    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print("| sim run, pick-and-place | best wall s | median wall s | median CPU s |\n|---|---:|---:|---:|")
+    for k, (best, med, c) in rows.items():
+        print(f"| {k} | {best:.2f} | {med:.2f} | {c:.2f} |")
     ok = rows["--no-frames"][1] < 2.0
     print(f"{'PASS' if ok else 'FAIL'} median --no-frames {rows['--no-frames'][1]:.2f} s < 2 s")
     return 0 if ok else 1
