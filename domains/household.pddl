@@ -1,6 +1,7 @@
 ;; Household manipulation domain: the gsr meta-skills over a data-driven taxonomy
 ;; (domains/household.taxonomy.json), plus "place next to X".  Typed STRIPS, like gsr.pddl:
-;; no negative preconditions, quantifiers or conditional effects.
+;; no negative preconditions, quantifiers or conditional effects.  No name is a word of PDDL 3
+;; (the capacity predicate is room-for, not within: VAL and other tools read within as a keyword).
 ;;
 ;; What a thing affords is data of its category, compiled to static facts:
 ;;   (support x)        things can be placed on it; the room on top is its category's:
@@ -8,7 +9,7 @@
 ;;                      an item support of capacity 1 holds one thing (place-on needs it clear),
 ;;                      one of capacity N > 1 (a tray holds 3), like counted furniture (a
 ;;                      shelf holds 4), counts what it holds: (level s n) it holds n things,
-;;                      (within s m) it has room for m, over count objects count0 < count1 <
+;;                      (room-for s m) it has room for m, over count objects count0 < count1 <
 ;;                      ... linked by (succ n m) (the -counted actions, pick-last); every other
 ;;                      object is (uncounted x), which the uncounted actions need of the support
 ;;   (container x)      things can be placed inside: any number ((inner-uncounted x): place-inside,
@@ -84,7 +85,7 @@
     ;; counted room on top (a support of capacity N > 1); count objects are not scene-graph nodes
     (uncounted ?s - physical)
     (level ?s - physical ?n - count)
-    (within ?s - physical ?m - count)
+    (room-for ?s - physical ?m - count)
     (succ ?n - count ?m - count)
     (zero ?n - count)
     (positive ?n - count)
@@ -150,7 +151,7 @@
   ;; counted furniture (a shelf holds 4): the next count, within the capacity; furniture stays clear
   (:action place-on-surface-counted
     :parameters (?o - movable ?s - furniture ?n - count ?m - count)
-    :precondition (and (holding ?o) (support ?s) (level ?s ?n) (succ ?n ?m) (within ?s ?m))
+    :precondition (and (holding ?o) (support ?s) (level ?s ?n) (succ ?n ?m) (room-for ?s ?m))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (level ?s ?m) (not (level ?s ?n)) (not (holding ?o))))
 
   ;; a support that holds one thing: a plate, a bowl, a book; it bears things no bigger than
@@ -165,7 +166,7 @@
   ;; a support of counted room (a tray holds 3): the next count, while it is within the capacity
   (:action place-on-counted
     :parameters (?o - movable ?s - physical ?n - count ?m - count)
-    :precondition (and (holding ?o) (support ?s) (bears ?s ?o) (level ?s ?n) (succ ?n ?m) (within ?s ?m))
+    :precondition (and (holding ?o) (support ?s) (bears ?s ?o) (level ?s ?n) (succ ?n ?m) (room-for ?s ?m))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (level ?s ?m) (not (level ?s ?n)) (not (holding ?o))
                  (not (clear ?s))))
 
@@ -197,7 +198,7 @@
   ;; the same onto counted furniture (a shelf holds 4)
   (:action place-next-to-counted
     :parameters (?o - movable ?x - physical ?s - furniture ?n - count ?m - count)
-    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s) (apart ?x) (level ?s ?n) (succ ?n ?m) (within ?s ?m))
+    :precondition (and (holding ?o) (ontop ?x ?s) (support ?s) (apart ?x) (level ?s ?n) (succ ?n ?m) (room-for ?s ?m))
     :effect (and (ontop ?o ?s) (clear ?o) (handempty) (beside ?o ?x) (beside ?x ?o) (level ?s ?m)
                  (not (level ?s ?n)) (not (holding ?o)) (not (apart ?o)) (not (apart ?x))))
 

@@ -43,7 +43,12 @@ from gsr_sym.scene_graph import Edge, SceneGraph, scene_graph
 from gsr_sym.taxonomy import Category, Taxonomy
 
 _KEYWORDS = frozenset({"and", "or", "not", "imply", "forall", "exists", "when", "either", "define", "domain",
-                       "problem", "object", "robot"})
+                       "problem", "object", "robot",
+                       # the words of PDDL 2.1-3.1 that tools such as VAL read as keywords wherever they stand
+                       "number", "at", "over", "start", "end", "all", "increase", "decrease", "assign", "scale-up",
+                       "scale-down", "minimize", "maximize", "total-time", "preference", "is-violated", "always",
+                       "sometime", "within", "at-most-once", "sometime-after", "sometime-before", "always-within",
+                       "hold-during", "hold-after", "derived", "constraints"})
 #: SG state word -> PDDL predicate, for the states the domain tracks as fluents.
 STATE_PREDICATES = {"open": "opened", "closed": "closed", "on": "turned-on", "off": "turned-off",
                     "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded"}
@@ -335,7 +340,7 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
 
 #: the predicates _compile puts in its `static` set, and those of its `fluent` set other than the
 #: fixed state words (full, empty, folded, unfolded)
-_STATIC_ADDS = frozenset({"zero", "succ", "positive", "within", "inner-within", "support", "container", "openable",
+_STATIC_ADDS = frozenset({"zero", "succ", "positive", "room-for", "inner-within", "support", "container", "openable",
                           "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
                           "fits", "bears", "anchored", "beneath"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
@@ -448,6 +453,13 @@ def _read_nodes(b: _Build) -> None:
                                    where=f"node '{shown(n.id)}': attributes.color")
             valid_colors.add(c)
         color_list.append(c.lower())
+        more = n.attributes.get("colors")  # a multi-colour object (white_yellow_mug): every colour, one word each
+        if isinstance(more, str):
+            for c2 in more.split():
+                if not c2.replace("_", "").replace("-", "").isalnum() or not c2[0].isalpha() or not c2.isascii():
+                    raise CompileError(f"colour '{shown(c2)}' is not a valid name (letters, digits, '_' or '-')",
+                                       where=f"node '{shown(n.id)}': attributes.colors")
+                valid_colors.add(c2)
     b.color_list = color_list
     b.colors = sorted({c.lower() for c in valid_colors} | {c.lower() for c in tax.colors})
 
@@ -532,7 +544,7 @@ def _room_facts(b: _Build) -> None:
             static.append(("positive", COUNTS[k]))
     counted, capped, ids, names, cats = b.counted, b.capped, b.ids, b.names, b.cats
     rooms = ((counted, [ids[e.target] for e in b.graph.edges if e.relation == "ontop"] if counted else [],
-              "level", "within", "stand on"),
+              "level", "room-for", "stand on"),
              (capped, list(b.contained.values()), "inner-level", "inner-within", "are inside"))
     for caps, holders, level, within, verb in rooms:
         if not caps:
@@ -614,6 +626,11 @@ def _node_facts(b: _Build) -> None:
             fluent.append(("turned-on", x) if "on" in states else ("turned-off", x))
         if color:
             static_add(("has-color", x, color))
+            more = n.attributes.get("colors")
+            if isinstance(more, str):
+                for c2 in more.split():
+                    if c2.lower() != color:
+                        static_add(("has-color", x, c2.lower()))
         if n.parts:
             drawers = []
             for p in n.parts:
@@ -694,7 +711,7 @@ def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
     if b.top:
         possible |= {"zero", "succ", "positive"}
     if b.counted:
-        possible.add("within")
+        possible.add("room-for")
     if b.capped:
         possible.add("inner-within")
     if "anchored" in domain.predicates:

@@ -131,9 +131,9 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
 
 #: counted room (household): predicate -> (the relation counted, its within predicate, where the things
 #: are, what is counted, the kind of object)
-_SUPPORT_ROOM = ("ontop", "within", "on top", "what stands on it", "support")
+_SUPPORT_ROOM = ("ontop", "room-for", "on top", "what stands on it", "support")
 _CONTAINER_ROOM = ("inside", "inner-within", "inside", "what is inside it", "container")
-_ROOM = {"level": _SUPPORT_ROOM, "uncounted": _SUPPORT_ROOM, "within": _SUPPORT_ROOM,
+_ROOM = {"level": _SUPPORT_ROOM, "uncounted": _SUPPORT_ROOM, "room-for": _SUPPORT_ROOM,
          "inner-level": _CONTAINER_ROOM, "inner-uncounted": _CONTAINER_ROOM, "inner-within": _CONTAINER_ROOM}
 _UNCOUNTED = ("uncounted", "inner-uncounted")
 

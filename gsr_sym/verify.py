@@ -257,8 +257,8 @@ class Verifier:
         self._initial_where: _Where | None = None  # built by the first verify()
         # household: supports with counted room (a tray holds 3) and objects placed next to each
         # other; their commands ground to schemas with parameters the command does not name
-        self._counted = frozenset(a[1] for a in problem.static if a[0] == "within") \
-            if "within" in d.predicates else frozenset()
+        self._counted = frozenset(a[1] for a in problem.static if a[0] == "room-for") \
+            if "room-for" in d.predicates else frozenset()
         #: household: containers with counted room inside (a bowl holds 3)
         self._capped = frozenset(a[1] for a in problem.static if a[0] == "inner-within") \
             if "inner-within" in d.predicates else frozenset()

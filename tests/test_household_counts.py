@@ -34,8 +34,8 @@ def _trays():
 def test_a_tray_of_capacity_3_takes_3_and_refuses_the_4th():
     p = compile_graph(_trays(), "household")
     assert ("level", "tray_1", "count0") in p.init and ("level", "board_1", "count1") in p.init
-    assert {a for a in p.static if a[0] == "within" and a[1] == "tray_1"} == {
-        ("within", "tray_1", f"count{k}") for k in (1, 2, 3)}
+    assert {a for a in p.static if a[0] == "room-for" and a[1] == "tray_1"} == {
+        ("room-for", "tray_1", f"count{k}") for k in (1, 2, 3)}
     _takes_3_and_refuses_the_4th(p, "tray_1", "place on", "ontop", "place-on-counted", "on")
 
 
@@ -472,5 +472,5 @@ def test_the_static_facts_are_those_of_the_static_predicates():
         problems.append(compile_graph(scene_graph.from_dict(imp.scene), "household", goal=imp.goal))
     for p in problems:
         assert p.static == _scan_static(p)
-    assert any(a[0] == "within" for p in problems for a in p.static)
+    assert any(a[0] == "room-for" for p in problems for a in p.static)
     assert any(a[0] == "anchored" for p in problems for a in p.static)

@@ -92,3 +92,34 @@ def test_a_ground_action_names_a_mixed_case_id_whose_pddl_name_has_the_suffix():
         step = v.verify([action]).steps[0]
         assert step.valid and step.action == "(pick orange_obj table_obj)", action
     assert v.verify(["(pick orange tabel)"]).steps[0].error.value == "hallucination"
+
+
+def test_a_multi_colour_object_keeps_both_colours():
+    im = _imported()
+    mug = {n["id"]: n for n in im.scene["nodes"]}["white_yellow_mug_1"]
+    assert mug["attributes"]["color"] == "white" and mug["attributes"]["colors"] == "white yellow"
+    problem = compile_graph(im.graph, "household", goal="(and (has-color white_yellow_mug_1 yellow) "
+                                                        "(has-color white_yellow_mug_1 white))")
+    assert {a for a in problem.static if a[0] == "has-color"} >= {("has-color", "white_yellow_mug_1", "white"),
+                                                                   ("has-color", "white_yellow_mug_1", "yellow")}
+    assert Verifier(problem).verify(["END"]).success
+
+
+def test_what_compile_writes_has_no_pddl_keyword_as_a_name():
+    """VAL reads within, always, number … as keywords: the domain and every problem avoid them."""
+    import re
+
+    from gsr_sym.resources import resolve_domain
+
+    words = {"within", "always", "number", "sometime", "at", "over", "start", "end", "all"}
+    domain_text = resolve_domain("household").path.read_text()
+    body = "\n".join(line.split(";")[0] for line in domain_text.splitlines())
+    assert not words & set(re.findall(r"[A-Za-z][\w-]*", body))
+    g = scene_graph.from_dict({"nodes": [{"id": "table", "category": "table"}, {"id": "always", "category": "tray"},
+                                         {"id": "number", "category": "cup"}],
+                               "edges": [["always", "ontop", "table"], ["number", "ontop", "always"]]})
+    problem = compile_graph(g, "household", goal="(ontop number table)")
+    names = set(re.findall(r"[A-Za-z][\w-]*", problem.to_pddl()))
+    assert not words & names and {"always_obj", "number_obj", "room-for"} <= names
+    res = solve(problem, "fast-downward")
+    assert res.commands == ("pick number", "place on table")
