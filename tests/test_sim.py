@@ -321,6 +321,23 @@ def test_cli_out_onto_a_file_is_one_error_line_and_exit_2(tmp_path, capsys):
     assert f.read_text() == "x"
 
 
+def test_cli_prints_an_initial_edge_the_physics_lost(tmp_path, capsys):
+    from gsr_sym.cli.sim import main
+
+    g = load_task("sod-easy-00").graph.to_dict()
+    g["nodes"].append({"id": "shelf_1", "category": "shelf",
+                       "aabb": {"min": [0, 0, 0], "max": [9e299, 9e299, 9e299]}})
+    g["edges"] = [e for e in g["edges"] if e["source"] != "yellow_cube_1"] + [
+        {"source": "yellow_cube_1", "relation": "ontop", "target": "shelf_1"}]
+    plan = tmp_path / "p.json"
+    plan.write_text(json.dumps({"name": "x", "scene": g, "goal": {"pddl": "(inside blue_cube_1 blue_box)"},
+                                "plan": ["END"]}))
+    rc = main(["run", str(plan), "--no-frames", "--out", str(tmp_path / "o")])
+    out = capsys.readouterr().out
+    assert "initial scene: missing edge: yellow_cube_1 ontop shelf_1" in out
+    assert "agreement undefined" in out and rc == 1
+
+
 def test_bench_physics_summary_tables_failures_by_cause():
     from gsr_sym.bench.runner import Episode, markdown_tables, summarize
 
