@@ -24,7 +24,8 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--policy", default="planner:fast-downward")
     ap.add_argument("--out", default="results/sim-bench")
-    ap.add_argument("--per-cell", type=int, default=0, help="only the first N tasks of every cell (0: all 180)")
+    ap.add_argument("--per-cell", type=int, default=0, help="only N tasks of every cell (0: all 180)")
+    ap.add_argument("--skip", type=int, default=0, help="with --per-cell: skip the first K tasks of every cell")
     args = ap.parse_args()
 
     from gsr_sym.bench import CELLS, task_ids
@@ -32,7 +33,8 @@ def main() -> int:
 
     tasks = task_ids()
     if args.per_cell:
-        tasks = [t for cell in CELLS for t in [x for x in tasks if x.startswith(cell + "-")][:args.per_cell]]
+        tasks = [t for cell in CELLS
+                 for t in [x for x in tasks if x.startswith(cell + "-")][args.skip:args.skip + args.per_cell]]
     out = Path(args.out)
     t0 = time.perf_counter()
     sym = run_bench(args.policy, tasks, out=out / "symbolic", workers=args.workers, progress=False)
