@@ -18,11 +18,9 @@ import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-from gsr_sym.sim.world import ARM_JOINTS, EE_LINK, World
+from gsr_sym.sim.world import ALWAYS_TOUCHING, ARM_JOINTS, EE_LINK, World
 
 Config = tuple[float, ...]
-#: Panda link pairs that touch in every configuration (hand and fingers, link 7 and the hand).
-ALWAYS_TOUCHING = frozenset({(6, 8), (7, 9), (7, 10), (8, 9), (8, 10), (9, 10), (7, 8), (6, 9), (6, 10), (5, 7)})
 PENETRATION = 0.001   # m: deeper contact is a collision
 HAND_LINKS = frozenset({7, 8, 9, 10, 11})  # link 7's flange, the hand, the fingers, the grasp frame
 NEAR_START = 0.15     # rad: how far from its start a motion may still touch what it started touching

@@ -44,6 +44,8 @@ PANDA_HOME = (0.0, -1.6, 0.0, -2.6, 0.0, 1.0, 0.785)   # tucked: the hand 5 cm a
 ARM_JOINTS = tuple(range(7))
 FINGERS = (9, 10)
 EE_LINK = 11
+#: Panda link pairs that touch in every configuration (hand and fingers, link 7 and the hand).
+ALWAYS_TOUCHING = frozenset({(6, 8), (7, 9), (7, 10), (8, 9), (8, 10), (9, 10), (7, 8), (6, 9), (6, 10), (5, 7)})
 TIME_STEP = 1.0 / 240.0
 ARM_FORCE = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)    # N m: the Panda's joint torque limits
 ARM_VEL = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)  # rad/s: its joint velocity limits
@@ -622,8 +624,6 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     world.robot = robot
     # the Panda's link pairs that touch in every configuration (hand and fingers, link 7 and the
     # hand, ...) do not collide with each other; every other pair does
-    from gsr_sym.sim.motion import ALWAYS_TOUCHING
-
     for a, b in ALWAYS_TOUCHING:
         p.setCollisionFilterPair(robot, robot, a, b, 0)
     lower, upper = [], []
