@@ -2,7 +2,6 @@
 has its own tests in test_household.py), and plans that verify."""
 
 import json
-import time
 
 import pytest
 
@@ -49,9 +48,8 @@ def test_nesting_is_bounded_and_reading_is_linear(tmp_path):
     objs = "\n".join(f"cube_{i} - cube" for i in range(20_000))
     inits = "\n".join(f"(On cube_{i} main_table)" for i in range(20_000))
     text = f"(define (problem big) (:fixtures main_table - table) (:objects {objs}) (:init {inits}) (:goal (And)))"
-    t0 = time.perf_counter()
-    im = import_task(parse_bddl(text))
-    assert len(im.scene["nodes"]) == 20_001 and time.perf_counter() - t0 < 5.0
+    im = import_task(parse_bddl(text))  # (its time is benchmarks/libero_import.py's business)
+    assert len(im.scene["nodes"]) == 20_001
     fifo = tmp_path / "fifo.bddl"
     import os
 

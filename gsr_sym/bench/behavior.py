@@ -15,7 +15,6 @@ plus the trial.
 from __future__ import annotations
 
 import json
-import statistics
 from collections import Counter
 from pathlib import Path
 from typing import Any, Sequence
@@ -27,22 +26,9 @@ from gsr_sym.tasks.behavior import BehaviorTask, Refused, load_tasks
 
 def run_episode(task: BehaviorTask, trial: int, noise: float, policy: str, max_steps: int | None = None):
     """One episode of a bench policy on a BEHAVIOR task (seed: the instance's plus the trial)."""
-    from gsr_sym.bench.runner import Episode
-    from gsr_sym.policy.registry import make_policy
+    from gsr_sym.bench.episode import run_task
 
-    env = make(task, noise=noise, max_steps=max_steps)
-    seed = task.seed + trial
-    pol = make_policy(policy, seed=seed)
-    obs, info = env.reset(seed=seed)
-    pol.reset(env.task, obs, info)
-    reports = []
-    while True:
-        obs, _, terminated, truncated, info = env.step(pol.act(obs, info))
-        reports.append(info["report"])
-        if terminated or truncated:
-            break
-    return Episode(task.id, task.cell, trial, noise, policy, info["progress"], info["success"], info["steps"],
-                   terminated, getattr(pol, "replans", None), tuple(reports))
+    return run_task(task, policy, trial=trial, noise=noise, base_seed=task.seed, max_steps=max_steps)
 
 
 def summarize(episodes: Sequence[Any], settings: dict[str, Any]) -> dict[str, Any]:

@@ -16,22 +16,9 @@ from gsr_sym.tasks.libero import LEVELS, ORDER, LiberoTask, load_tasks
 def run_episode(task: LiberoTask, trial: int, noise: float, policy: str, base_seed: int = 0,
                 max_steps: int | None = None):
     """One episode of a bench policy on a LIBERO task, as the bench runner's :class:`Episode`."""
-    from gsr_sym.policy.registry import make_policy
-    from gsr_sym.bench.runner import Episode
+    from gsr_sym.bench.episode import run_task
 
-    env = make(task, noise=noise, max_steps=max_steps)
-    pol = make_policy(policy, seed=base_seed + trial)
-    obs, info = env.reset(seed=base_seed + trial)
-    pol.reset(env.task, obs, info)
-    reports, ended = [], False
-    while True:
-        obs, _, terminated, truncated, info = env.step(pol.act(obs, info))
-        reports.append(info["report"])
-        if terminated or truncated:
-            ended = terminated
-            break
-    return Episode(task.id, task.cell, trial, noise, policy, info["progress"], info["success"], info["steps"],
-                   ended, getattr(pol, "replans", None), tuple(reports))
+    return run_task(task, policy, trial=trial, noise=noise, base_seed=base_seed, max_steps=max_steps)
 
 
 def summarize(episodes: Sequence[Any], settings: dict[str, Any]) -> dict[str, Any]:
