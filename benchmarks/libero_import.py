@@ -51,7 +51,7 @@ def measure(folder: Path, out: Path, domain: str = "household") -> list[dict]:
                      "verified": False, "weakened": None, "reason": ""}
         rows.append(row)
         try:
-            im = import_task(read_bddl(path), bundle)
+            im = import_task(read_bddl(path), bundle, allow_weakened=True)  # the row records "weakened"
             problem = compile_graph(from_dict(im.scene), bundle, goal=im.goal)
         except GsrError as exc:
             row["reason"] = f"import: {exc}"
