@@ -249,6 +249,19 @@ def _renamed_of_plan(path: str) -> tuple:
         return {}, frozenset()
 
 
+def _emit(text: str, out: str | None) -> None:
+    """``text`` to the file ``out`` (written whole or not at all), else to standard output."""
+    if not out:
+        sys.stdout.write(text)
+        return
+    from gsr_sym._io import write_atomic
+
+    try:
+        write_atomic(out, text)
+    except OSError as exc:
+        raise GsrError(f"cannot write: {exc.strerror or exc}", where=out) from None
+
+
 def _compile(args: argparse.Namespace) -> int:
     from gsr_sym.compile import compile_graph
     from gsr_sym.scene_graph import load
@@ -262,15 +275,7 @@ def _compile(args: argparse.Namespace) -> int:
     with _naming(args.scene, graph, args.domain):
         problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction, name=args.name)
     text = problem.to_pddl()
-    if args.out:
-        from gsr_sym._io import write_atomic
-
-        try:
-            write_atomic(args.out, text)
-        except OSError as exc:
-            raise GsrError(f"cannot write: {exc.strerror or exc}", where=args.out) from None
-    else:
-        sys.stdout.write(text)
+    _emit(text, args.out)
     return EXIT_OK
 
 
@@ -454,15 +459,7 @@ def _plan(args: argparse.Namespace) -> int:
                "goal": {"instruction": args.instruction, "pddl": goal} if args.instruction else goal,
                "plan": [*result.commands, "END"]}
         text = json.dumps(doc, indent=2) + "\n"
-    if args.out:
-        from gsr_sym._io import write_atomic
-
-        try:
-            write_atomic(args.out, text)
-        except OSError as exc:
-            raise GsrError(f"cannot write: {exc.strerror or exc}", where=args.out) from None
-    else:
-        sys.stdout.write(text)
+    _emit(text, args.out)
     return EXIT_OK
 
 

@@ -17,12 +17,12 @@ from pathlib import Path
 
 from gsr_sym.bddl import BddlError, Imported, WeakenedGoal, import_task, read_bddl
 from gsr_sym.bddl.knowledge import activity_files
-from gsr_sym.compile import Problem, compile_graph
 from gsr_sym.scene_graph import SceneGraph
+from gsr_sym.tasks.libero import ImportedTask
 
 
 @dataclass(frozen=True, eq=False)
-class BehaviorTask:
+class BehaviorTask(ImportedTask):
     """One imported activity instance: ``id`` is ``behavior-<activity>-<n>``; the cell is ``behavior``."""
 
     id: str
@@ -41,16 +41,8 @@ class BehaviorTask:
         return "behavior"
 
     @property
-    def domain(self) -> str:
-        return self.imported.domain
-
-    @property
     def level(self) -> str:
         return "behavior"
-
-    def problem(self, domain: str | None = None) -> Problem:
-        return compile_graph(self.graph, domain or self.imported.domain, goal=self.goal,
-                             instruction=self.instruction or None, name=self.id)
 
 
 @dataclass(frozen=True, slots=True)

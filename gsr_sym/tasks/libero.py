@@ -23,8 +23,25 @@ LEVELS = {"libero_object": "object", "libero_spatial": "spatial", "libero_goal":
 ORDER = ("object", "spatial", "goal", "long", "90")
 
 
+class ImportedTask:
+    """What a task imported from BDDL (LIBERO, BEHAVIOR) adds to its fields ``graph``, ``goal``,
+    ``instruction``, ``id`` and ``imported``: its domain and its problem."""
+
+    __slots__ = ()
+
+    @property
+    def domain(self) -> str:
+        """The domain the task was imported onto (the bench's policies plan and act over it)."""
+        return self.imported.domain  # type: ignore[attr-defined]
+
+    def problem(self, domain: str | None = None) -> Problem:
+        """The task compiled over ``domain`` (default: the one it was imported onto)."""
+        return compile_graph(self.graph, domain or self.domain, goal=self.goal,  # type: ignore[attr-defined]
+                             instruction=self.instruction or None, name=self.id)  # type: ignore[attr-defined]
+
+
 @dataclass(frozen=True, eq=False)
-class LiberoTask:
+class LiberoTask(ImportedTask):
     """One imported BDDL task: ``id`` is ``libero-<level>-<nn>`` (files sorted by name), ``name`` the file stem."""
 
     id: str
@@ -41,18 +58,8 @@ class LiberoTask:
         return "libero"
 
     @property
-    def domain(self) -> str:
-        """The domain the task was imported onto (the bench's policies plan and act over it)."""
-        return self.imported.domain
-
-    @property
     def level(self) -> str:
         return self.cell.split("-", 1)[1]
-
-    def problem(self, domain: str | None = None) -> Problem:
-        """The task compiled over ``domain`` (default: the one it was imported onto)."""
-        return compile_graph(self.graph, domain or self.imported.domain, goal=self.goal,
-                             instruction=self.instruction or None, name=self.id)
 
 
 def level_of(folder: Path) -> str:
@@ -86,4 +93,4 @@ def load_tasks(folder: str | Path, *, domain: str = "household", allow_weakened:
 
 
 
-__all__ = ["LEVELS", "ORDER", "LiberoTask", "load_tasks"]
+__all__ = ["LEVELS", "ORDER", "ImportedTask", "LiberoTask", "load_tasks"]
