@@ -120,9 +120,30 @@ class Problem:
         if "anchored" in self.domain.predicates:
             under = {a[2] for a in self.static if a[0] == "beneath"}
             renamed = _relations(renamed, [0], under, self.names)
-        formula = parse_formula(renamed, self.domain, self.objects)
-        return replace(self, goal_formula=formula, goal=ground(formula, self.domain, self.objects, self.static, self.init),
+        try:
+            formula = parse_formula(renamed, self.domain, self.objects)
+            grounded = ground(formula, self.domain, self.objects, self.static, self.init)
+        except GoalError as exc:
+            raise self._in_ids(exc) from None
+        return replace(self, goal_formula=formula, goal=grounded,
                        instruction=instruction if instruction is not None else self.instruction)
+
+    def _in_ids(self, exc: GoalError) -> GoalError:
+        """``exc`` with each PDDL name the compiler gave a renamed node (``bowl_obj``) put back as
+        the node's id in its message: the goal was written in ids, so its errors speak in them."""
+        import re
+
+        back = {name: nid for nid, name in self.ids.items() if name != nid} if len(self.ids) < LARGE else \
+            {self.ids[n]: n for n in self.graph.ids if self.ids[n] != n}
+        if not back:
+            return exc
+
+        def swap(text: str) -> str:
+            return re.sub(r"(?<![A-Za-z0-9_\-])[A-Za-z][A-Za-z0-9_\-]*", lambda m: back.get(m.group(0), m.group(0)),
+                          text)
+
+        message = swap(exc.message)
+        return exc if message == exc.message else GoalError(message, where=exc.where)
 
     # -- output --------------------------------------------------------------
     def to_pddl(self, *, objects: bool = True) -> str:

@@ -444,6 +444,12 @@ def test_verify_errors_use_the_users_words_too(capsys, tmp_path):
     assert "bowl_obj" not in line
     rc, out, _ = run(capsys, "verify", p, "--json")
     assert rc == 2 and "'bowl' is a bowl" in json.loads(out)["error"]["message"]
+    # a stream of plans too: the compiler's goal errors speak in the scene's ids at the source
+    stream = tmp_path / "plans.jsonl"
+    stream.write_text(json.dumps({"scene": FLOOR_SCENE, "goal": "(turned-on bowl)", "plan": ["pick cube_1"]}) + "\n")
+    rc, out, _ = run(capsys, "verify", "--jsonl", stream)
+    message = json.loads(out.splitlines()[0])["error"]["message"]
+    assert rc == 2 and "'bowl' is a bowl" in message and "needs an appliance" in message and "bowl_obj" not in message
 
 
 def test_a_replay_file_is_read_through_the_bounded_reader(capsys, tmp_path):
