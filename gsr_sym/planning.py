@@ -297,6 +297,18 @@ def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | 
     return PlanResult(planner, status, (), (), seconds, str(res.status.name))
 
 
+def solve_within(problem: Problem, planner: str = "fast-downward", *, timeout: float = 60.0) -> PlanResult:
+    """:func:`solve` with ``timeout`` bounding the whole call, unified-planning's grounding
+    included (:func:`run_within`: a child process stopped at the deadline); a ``timeout``
+    result when it passes."""
+    t0 = time.monotonic()
+    answer = run_within(lambda: solve(problem, planner, timeout=timeout), timeout)
+    if answer is None:
+        return PlanResult(planner, "timeout", (), (), time.monotonic() - t0,
+                          f"no answer within {timeout:g} s (grounding and search)")
+    return answer
+
+
 def solve_with_driver(problem: Problem, *, alias: str = "lama-first", timeout: float | None = 60.0) -> PlanResult:
     """Fast Downward through its own driver, without unified-planning's PDDL round trip.
 
@@ -479,5 +491,5 @@ def run_within(work, seconds: float):
     raise RuntimeError(payload[1])
 
 
-__all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "run_within", "solve", "solve_with_driver",
+__all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "run_within", "solve", "solve_with_driver", "solve_within",
            "strips_task", "to_command"]

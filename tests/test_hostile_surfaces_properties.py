@@ -9,6 +9,7 @@ rows and the environment after the episode's end."""
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import json
 import math
@@ -206,7 +207,7 @@ def mutated_config(draw):
     for _ in range(draw(st.integers(1, 3))):
         table = draw(st.sampled_from([t for t in (data, *[v for v in data.values() if isinstance(v, dict)])]))
         key = draw(st.sampled_from(sorted(table) + ["nosuch"]))
-        table[key] = draw(config_values)
+        table[key] = copy.deepcopy(draw(config_values))  # a shared {'a': 'b'} must not end up inside itself
     return data
 
 

@@ -17,6 +17,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from gsr_sym.cli._args import seconds as _seconds
 from gsr_sym.errors import GsrError
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPT = 0, 1, 2, 3, 130
@@ -29,19 +30,6 @@ def _positive(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
-def _seconds(text: str) -> float:
-    """A time limit: a finite number of seconds above 0 (at most a week)."""
-    import math
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {_safe(repr(text))}") from None
-    if not math.isfinite(value) or not 0 < value <= 604_800:
-        raise argparse.ArgumentTypeError(f"must be a finite number of seconds above 0 (at most 604800), got {text!r}")
     return value
 
 

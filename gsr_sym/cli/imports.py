@@ -11,13 +11,16 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from gsr_sym.cli._args import seconds
 from gsr_sym.errors import GsrError
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT = 0, 1, 2
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="gsr-sym import", description="Import BDDL tasks (LIBERO or BEHAVIOR) as a "
+    from gsr_sym.cli import Parser  # one error line for a bad command line, exit 2
+
+    p = Parser(prog="gsr-sym import", description="Import BDDL tasks (LIBERO or BEHAVIOR) as a "
                                 "scene graph (NAME.scene.json), a plan file (NAME.plan.json) and an import report "
                                 "(NAME.import.json) over the household domain (--domain gsr for GSR-Bench's).")
     p.add_argument("files", nargs="+", metavar="FILE.bddl")
@@ -26,7 +29,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="a domain name or path (default household); its mapping table is <stem>.bddl.json")
     p.add_argument("--plan", action="store_true", help="fill the plan file with a Fast Downward plan")
     p.add_argument("--planner", default="fast-downward", help="planner for --plan (default fast-downward)")
-    p.add_argument("--timeout", type=float, default=60.0, help="seconds per plan (default 60)")
+    p.add_argument("--timeout", type=seconds, default=60.0, help="seconds per plan, grounding included (default 60)")
     p.add_argument("--json", action="store_true", help="print the import reports as JSON lines")
     p.add_argument("--allow-weakened", action="store_true",
                    help="import a task whose goal the domain cannot say as written (the report and the plan file "
@@ -44,7 +47,7 @@ def _one(path: str, args: argparse.Namespace, bundle) -> tuple[int, dict]:
     code = EXIT_OK
     if args.plan:
         from gsr_sym.compile import compile_graph
-        from gsr_sym.planning import PlanningError, PlanResult, solve
+        from gsr_sym.planning import PlanningError, PlanResult, solve_within
         from gsr_sym.scene_graph import from_dict
 
         problem = compile_graph(im.graph or from_dict(im.scene, source=f"{path}: scene"), bundle, goal=im.goal,
@@ -56,7 +59,7 @@ def _one(path: str, args: argparse.Namespace, bundle) -> tuple[int, dict]:
             res = PlanResult(args.planner, "unsolvable", (), (), 0.0, found.message)
         else:
             try:
-                res = solve(problem, args.planner, timeout=args.timeout)
+                res = solve_within(problem, args.planner, timeout=args.timeout)  # grounding included
             except PlanningError as exc:
                 if str(exc).startswith("unknown planner"):
                     raise

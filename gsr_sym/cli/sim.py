@@ -25,7 +25,9 @@ from gsr_sym.sim.errors import SimError, require_sim
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="gsr-sym sim", description="Physics execution in pybullet (IK, OMPL RRT*).")
+    from gsr_sym.cli import Parser  # one error line for a bad command line, exit 2
+
+    ap = Parser(prog="gsr-sym sim", description="Physics execution in pybullet (IK, OMPL RRT*).")
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="verify and execute a plan file (or a GSR-Bench task's stored plan)")
     r.add_argument("plan", help="plan.json (the file gsr-sym verify reads) or a task id such as sod-easy-00")
