@@ -54,3 +54,14 @@ def test_ground_actions_read_back_as_commands():
     assert to_command(p, "(open cabinet_1_drawer_middle cabinet_1_drawer_top)") == "open cabinet_1_drawer_middle"
     assert to_command(p, "(place-on-surface milk_1 table_obj)") == "place on table"
     assert to_command(p, "(pick-out milk_1 cabinet_1_drawer_top)") == "pick milk_1"
+
+
+def test_solve_within_bounds_the_whole_call_grounding_included():
+    from gsr_sym.planning import solve_within
+    from gsr_sym.tasks import load_task
+
+    problem = load_task("sod-easy-00").problem()
+    late = solve_within(problem, "pyperplan", timeout=0.001)  # not even unified-planning's import fits
+    assert late.status == "timeout" and not late.solved and "0.001 s" in late.message
+    done = solve_within(problem, "pyperplan", timeout=120)
+    assert done.solved and done.commands
