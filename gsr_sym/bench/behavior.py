@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from gsr_sym.bench.libero import summarize as _libero_summary
+from gsr_sym.bench.libero import write_run
 from gsr_sym.env import make_libero as make
 from gsr_sym.tasks.behavior import BehaviorTask, Refused, load_tasks
 
@@ -68,13 +69,8 @@ def run_behavior(policy: str, *, trials: int = 1, noise: Sequence[float] = (0.0,
     settings = {"policy": policy, "suite": "behavior", "trials": trials, "noise": list(noise), "tasks": len(todo),
                 "max_steps": max_steps, "refused": len(refused), "refused_by": dict(by), "domain": "household"}
     episodes = [run_episode(t, k, r, policy, max_steps) for r in noise for t in todo for k in range(trials)]
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_atomic(out / "episodes.jsonl", "".join(json.dumps(e.to_dict()) + "\n" for e in episodes))
-    summary = summarize(episodes, settings)
-    write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-    write_atomic(out / "table.md", markdown_table(summary))
-    write_atomic(out / "refused.json", json.dumps([{"file": r.file, "kind": r.kind, "why": r.why} for r in refused],
+    summary = write_run(out, episodes, summarize(episodes, settings), markdown_table)
+    write_atomic(Path(out) / "refused.json", json.dumps([{"file": r.file, "kind": r.kind, "why": r.why} for r in refused],
                                                   indent=1) + "\n")
     return summary
 

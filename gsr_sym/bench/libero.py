@@ -53,21 +53,26 @@ def run_libero(policy: str, folder: str | Path, *, trials: int = 1, noise: Seque
                out: str | Path = "results/libero", base_seed: int = 0, max_steps: int | None = None,
                tasks: Sequence[LiberoTask] | None = None) -> dict[str, Any]:
     """Run ``policy`` on every task of ``folder``; writes episodes.jsonl, summary.json and table.md."""
-    from gsr_sym._io import write_atomic
-
     todo = list(tasks) if tasks is not None else load_tasks(folder)
     settings = {"policy": policy, "suite": "libero", "folder": str(folder), "trials": trials, "noise": list(noise),
                 "base_seed": base_seed, "tasks": len(todo), "max_steps": max_steps,
                 "weakened": sum(t.weakened for t in todo),
                 "domain": ", ".join(sorted({t.imported.domain for t in todo})) or "household"}
     episodes = [run_episode(t, k, r, policy, base_seed, max_steps) for r in noise for t in todo for k in range(trials)]
+    return write_run(out, episodes, summarize(episodes, settings), markdown_table)
+
+
+def write_run(out: str | Path, episodes: Sequence[Any], summary: dict[str, Any], table) -> dict[str, Any]:
+    """A suite's run folder: episodes.jsonl, summary.json and ``table(summary)`` as table.md."""
+    from gsr_sym._io import write_atomic
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_atomic(out / "episodes.jsonl", "".join(json.dumps(e.to_dict()) + "\n" for e in episodes))
-    summary = summarize(episodes, settings)
     write_atomic(out / "summary.json", json.dumps(summary, indent=1) + "\n")
-    write_atomic(out / "table.md", markdown_table(summary))
+    write_atomic(out / "table.md", table(summary))
     return summary
 
 
-__all__ = ["LEVELS", "LiberoTask", "load_tasks", "make", "markdown_table", "run_episode", "run_libero", "summarize"]
+__all__ = ["LEVELS", "LiberoTask", "load_tasks", "make", "markdown_table", "run_episode", "run_libero", "summarize",
+           "write_run"]

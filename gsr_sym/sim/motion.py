@@ -419,7 +419,7 @@ def _drive(world: World, start: BasePose, goal: BasePose, xy, checker: "Checker 
         for opt in options:
             n = max(1, math.ceil(abs(opt) / 0.1))
             poses = [(x, y, z, yaw + opt * k / n) for k in range(1, n + 1)]
-            if checker is None or _poses_free(world, poses, checker):
+            if checker is None or check_base_path(world, poses, checker):
                 chosen = opt
                 break
         n = max(1, math.ceil(abs(chosen) / 0.1))
@@ -443,16 +443,6 @@ def _drive(world: World, start: BasePose, goal: BasePose, xy, checker: "Checker 
     turn(goal[3])
     out[-1] = goal[:3] + (yaw,)
     return out
-
-
-def _poses_free(world: World, poses, checker: "Checker") -> bool:
-    with world.thinking():
-        q = world.arm()
-        for x, y, z, yaw in poses:
-            world.set_base((x, y, z), yaw)
-            if not checker.valid(q):
-                return False
-    return True
 
 
 def check_base_path(world: World, path: Sequence[BasePose], checker: Checker) -> bool:
