@@ -69,17 +69,34 @@ def run_episode(task: str, trial: int, noise: float, policy: str, base_seed: int
     """One episode of ``policy`` on ``task`` (a frozen task id); ``physics=True`` executes each
     valid step in pybullet (the sim extra) and the policy observes the re-extracted graph."""
     from gsr_sym.bench import make
-    from gsr_sym.policy.registry import make_policy
 
     if physics:
         from gsr_sym.bench import optimal_lengths
-        from gsr_sym.env.gym_env import GSREnv
         from gsr_sym.tasks.freeze import load_task
 
         t = load_task(task)
-        env = GSREnv(t, noise=noise, max_steps=max_steps, optimal_length=optimal_lengths().get(t.id), physics=True)
-    else:
-        env = make(task, noise=noise, max_steps=max_steps)
+        return run_physics_task(t, policy, trial=trial, noise=noise, base_seed=base_seed, max_steps=max_steps,
+                                optimal_length=optimal_lengths().get(t.id))
+    env = make(task, noise=noise, max_steps=max_steps)
+    return _loop(env, task, policy, trial, noise, base_seed)
+
+
+def run_physics_task(task: Any, policy: str, *, trial: int = 0, noise: float = 0.0, base_seed: int = 0,
+                     max_steps: int | None = None, optimal_length: int | None = None) -> Episode:
+    """One episode of ``policy`` on a task object (a GSR-Bench task, a LIBERO import) with every
+    valid step executed in pybullet; the policy observes the re-extracted graph."""
+    from gsr_sym.env.gym_env import GSREnv
+
+    env = GSREnv(task, noise=noise, max_steps=max_steps, optimal_length=optimal_length, physics=True)
+    try:
+        return _loop(env, task.id, policy, trial, noise, base_seed)
+    finally:
+        env.close()
+
+
+def _loop(env: Any, task_id: str, policy: str, trial: int, noise: float, base_seed: int) -> Episode:
+    from gsr_sym.policy.registry import make_policy
+
     pol = make_policy(policy, seed=base_seed + trial)
     obs, info = env.reset(seed=base_seed + trial)
     pol.reset(env.task, obs, info)
@@ -92,9 +109,7 @@ def run_episode(task: str, trial: int, noise: float, policy: str, base_seed: int
         if terminated or truncated:
             ended = terminated
             break
-    if physics:
-        env.close()
-    return Episode(task, env.task.cell, trial, noise, policy, info["progress"], info["success"], info["steps"],
+    return Episode(task_id, env.task.cell, trial, noise, policy, info["progress"], info["success"], info["steps"],
                    ended, getattr(pol, "replans", None), tuple(reports))
 
 
@@ -254,7 +269,8 @@ def _physics_tables(phys: dict[str, Any]) -> list[str]:
     pct = lambda v: "–" if v is None else f"{v:.1%}"  # noqa: E731
     lines = ["## Physics: executed actions per cell", "",
              "| cell | executed | succeeded | ΔSG agreement |", "|---|---:|---:|---:|"]
-    for cell in CELLS:
+    order = [c for c in CELLS if c in phys["cells"]] + sorted(c for c in phys["cells"] if c not in CELLS)
+    for cell in order:
         c = phys["cells"].get(cell)
         if c:
             lines.append(f"| {cell} | {c['executed']} | {pct(c['success_rate'])} | {pct(c['agreement'])} |")

@@ -495,7 +495,7 @@ def _bench(args: argparse.Namespace) -> int:
         from gsr_sym.bench.libero import run_libero
 
         run_libero(args.policy, args.tasks, trials=args.trials, noise=noise, out=args.out, base_seed=args.seed,
-                   max_steps=args.max_steps)
+                   max_steps=args.max_steps, physics=args.physics)
         sys.stdout.write((Path(args.out) / "table.md").read_text(encoding="utf-8"))
         print(f"results: {args.out}/ (episodes.jsonl, summary.json, table.md)")
         return EXIT_OK

@@ -380,15 +380,56 @@ def _slot(world: World, container: str, *, exposed: bool = False) -> tuple[float
         if olo[0] < hi[0] and ohi[0] > lo[0] and olo[1] < hi[1] and ohi[1] > lo[1] and olo[2] < hi[2] and ohi[2] > lo[2]:
             contents.append(((olo[0] + ohi[0]) / 2, (olo[1] + ohi[1]) / 2))
     order = sorted(slots, key=lambda s: (s[1], s[0])) if exposed else slots
+    y_max = hi[1]
+    if exposed:
+        cab = world.graph.parent_of(container) or container
+        y_max = world.shell(cab)[0][1] - 0.06
     for sx, sy in order:
         x, y = cx + sx, cy + sy
-        if exposed:
-            cab = world.graph.parent_of(container) or container
-            if y > world.shell(cab)[0][1] - 0.06:
-                continue
+        if y > y_max:
+            continue
         if all(abs(x - ox) > 0.06 or abs(y - oy) > 0.06 for ox, oy in contents):
             return x, y
+    # the grid is taken (things dropped into a drawer come to rest off it): any free spot of the
+    # floor, judged on the contents' own footprints
+    spot = _free_floor(world, container, y_max)
+    if spot is not None:
+        return spot
     raise SkillError("no_room", f"no free slot in {container}")
+
+
+def _free_floor(world: World, container: str, y_max: float) -> tuple[float, float] | None:
+    """A free spot of a container's floor for the held object (front rows first), clear by 1 cm of
+    every content's AABB; None when there is none."""
+    g = world.grasp
+    lo, hi = world.shell(container)
+    hx = hy = 0.03
+    if g is not None:
+        olo, ohi = world.aabb(g.node)
+        hx, hy = (ohi[0] - olo[0]) / 2 + 0.01, (ohi[1] - olo[1]) / 2 + 0.01
+    boxes = []
+    for n in world.bodies:
+        if n == container or world.kinds[n] != "item" or (g is not None and g.node == n):
+            continue
+        olo, ohi = world.aabb(n)
+        if olo[0] < hi[0] and ohi[0] > lo[0] and olo[1] < hi[1] and ohi[1] > lo[1] and olo[2] < hi[2] and ohi[2] > lo[2]:
+            boxes.append((olo, ohi))
+    wall = 0.012
+    step = 0.01
+    y = lo[1] + wall + hy
+    while y <= min(hi[1] - wall - hy, y_max) + 1e-9:
+        x = lo[0] + wall + hx
+        best = None
+        while x <= hi[0] - wall - hx + 1e-9:
+            if all(x + hx <= b[0][0] or x - hx >= b[1][0] or y + hy <= b[0][1] or y - hy >= b[1][1] for b in boxes):
+                d = abs(x - (lo[0] + hi[0]) / 2)
+                if best is None or d < best[0]:
+                    best = (d, x)
+            x += step
+        if best is not None:
+            return best[1], y
+        y += step
+    return None
 
 
 def _handle_pose(world: World, node: str, knob: bool) -> tuple[Pose3, str]:
