@@ -370,6 +370,77 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
     return out
 
 
+#: (PDDL text of a problem from a state) -> Fast Downward's plan length from it (None: no plan exists)
+_DISTANCES: dict[str, int | None] = {}
+_DISTANCE_CACHE = 1 << 16
+
+
+def _distance(problem: Problem, state: Any, timeout: float) -> int | None | str:
+    """The length of Fast Downward's plan (``lama-first``) from ``state`` to the problem's goal;
+    None when none exists, ``"timeout"`` when the planner ran out of time.  Cached by PDDL text."""
+    import dataclasses
+
+    p = dataclasses.replace(problem, init=frozenset(state), _indexed=None)
+    if p.goal is not None and holds(p.goal, p.init):
+        return 0
+    key = p.to_pddl()
+    if key in _DISTANCES:
+        return _DISTANCES[key]
+    from gsr_sym.planning import solve_with_driver
+
+    r = solve_with_driver(p, timeout=timeout)
+    if r.status not in ("solved", "unsolvable"):
+        return "timeout"
+    if len(_DISTANCES) >= _DISTANCE_CACHE:
+        _DISTANCES.clear()
+    d = _DISTANCES[key] = r.length if r.solved else None
+    return d
+
+
+def distance_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
+                    scene: Sequence[Any] | None = None, goal: Sequence[str] | None = None,
+                    domain: Sequence[str | None] | None = None, penalty: float = 1.0, timeout: float = 20.0,
+                    **kwargs: Any) -> list[float]:
+    """A reward that tells a useful action from a useless one: the drop in the distance to the goal
+    from SG_t to SG_t+1, the distance being the length of Fast Downward's plan (``lama-first``) from
+    the state, clipped to [-1, 1].
+
+    Picking a cube the goal needs shortens the plan by one (+1); picking one it does not need makes
+    it longer by one, since the cube must be put down again (-1).  R_S, R_G and progress score both
+    alike (valid, grounded, no goal literal changed).  A correct END scores 0, a step into a state
+    from which the goal cannot be reached, a rejected action (unreadable, hallucinated, unmet
+    preconditions, premature END) ``-penalty``; a planner time-out 0.  Plans are cached by state.
+
+    >>> scene = {"nodes": [{"id": "table", "category": "table"}, {"id": "box", "category": "box", "states": ["open"]},
+    ...                    {"id": "cube_1", "category": "cube"}, {"id": "cube_2", "category": "cube"}],
+    ...          "edges": [["box", "ontop", "table"], ["cube_1", "ontop", "table"], ["cube_2", "ontop", "table"]]}
+    >>> distance_reward(None, ["pick cube_1", "pick cube_2", "pick box", "END"], scene=[scene] * 4,
+    ...                 goal=["(inside cube_1 box)"] * 4)
+    [1.0, -1.0, -1.0, -1.0]
+    """
+    tasks = _tasks(len(completions), scene, goal, domain, need_goal=True)
+    out: list[float] = []
+    for t, c in zip(tasks, completions):
+        v = t.verifier
+        res = v.step(v.initial, _parsed(t, c))
+        r = res.report
+        if not r.valid or r.error is not None:
+            out.append(-penalty)
+            continue
+        if _is_end(_parsed(t, c)):
+            out.append(0.0)
+            continue
+        before = _distance(v.problem, v.initial, timeout)
+        after = _distance(v.problem, res.state, timeout)
+        if after is None:
+            out.append(-penalty)
+        elif before == "timeout" or after == "timeout" or before is None:
+            out.append(0.0)
+        else:
+            out.append(float(max(-1, min(1, before - after))))
+    return out
+
+
 def configure(reward: Callable[..., list], /, *, name: str | None = None, **options: Any) -> Callable[..., list]:
     """``functools.partial(reward, **options)`` with a ``__name__``, so TRL can log it.
 
@@ -393,5 +464,5 @@ def configure(reward: Callable[..., list], /, *, name: str | None = None, **opti
     return out
 
 
-__all__ = ["DEFAULT_DOMAIN", "completion_text", "configure", "grounding_reward", "progress_reward", "quote_reward",
+__all__ = ["DEFAULT_DOMAIN", "completion_text", "configure", "distance_reward", "grounding_reward", "progress_reward", "quote_reward",
            "step_reward", "termination_reward", "total_reward"]

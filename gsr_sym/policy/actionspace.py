@@ -86,9 +86,22 @@ def action_space(task: Any, info: dict[str, Any], goal: str | None = None) -> Ac
     return ActionSpace(ids, tuple(verifier.commands()), verifier, problem.init)
 
 
-def grammar(ids: Sequence[str]) -> str:
-    """The action grammar over ``ids`` in EBNF (GBNF, as xgrammar reads it): one command, or END."""
+def grammar(ids: Sequence[str], answer: str = "{action}", answer_end: str = "Action: END") -> str:
+    """The action grammar over ``ids`` in EBNF (GBNF, as xgrammar reads it): one command, or END.
+
+    For a template whose reply quotes a scene line before the action (``answer`` with ``{line}``,
+    e.g. the grounded ``{line}\nAction: {action}``), the quote is any one line of text (at most 200
+    characters, no newline) and the command after it comes from the grammar: the grammar
+    constrains the syntax and the scene's ids only, never what the quote says."""
     alts = " | ".join(json.dumps(i) for i in sorted(set(ids)))
-    return ("root ::= verb \" \" obj | \"END\"\n"
-            "verb ::= \"pick\" | \"place on\" | \"place inside\" | \"open\" | \"close\" | \"turn on\" | \"turn off\"\n"
+    body = ("verb ::= \"pick\" | \"place on\" | \"place inside\" | \"open\" | \"close\" | \"turn on\" | \"turn off\"\n"
             f"obj ::= {alts}\n")
+    if answer == "{action}":
+        return "root ::= verb \" \" obj | \"END\"\n" + body
+    if "{line}" not in answer or "{action}" not in answer or answer.index("{line}") > answer.index("{action}"):
+        raise ValueError("a reply form for the grammar has {line} before {action}")
+    pre, rest = answer.split("{line}", 1)
+    mid, post = rest.split("{action}", 1)
+    lit = [json.dumps(x) for x in (pre, mid, post)]
+    return (f"root ::= {lit[0]} line {lit[1]} verb \" \" obj {lit[2]} | {json.dumps(answer_end)}\n"
+            "line ::= [^\\n]{1,200}\n" + body)

@@ -5,7 +5,8 @@ mode       what the policy does at each step
 =========  ================================================================================
 free       generate a reply; the environment's verifier reads the action from it
 grammar    generate under the action grammar over the scene's ids (xgrammar), so the reply
-           is always one well-formed command or END
+           is always one well-formed command or END (in the template's reply form: for
+           ``grounded``, any one line of text, then ``Action:`` and the command)
 rank       score every action the verifier can execute from the observed scene, and END,
            by the model's log-likelihood (after SayCan), each in the template's reply form
            (``answer``: for ``grounded``, the object's scene line, then the action); take the best
@@ -121,7 +122,8 @@ class LMPolicy:
                                       mean=self.decoding.score == "mean")
             reply = cands[max(range(len(cands)), key=lambda i: (scores[i], -i))]
         elif mode == "grammar":
-            reply = self._generate(self.messages(observation, info=info), constrained=grammar(observation["objects"]))
+            reply = self._generate(self.messages(observation, info=info),
+                                   constrained=grammar(observation["objects"], self.template.answer, self.template.answer_end))
         elif mode == "free":
             reply = self._generate(self.messages(observation, info=info))
         else:  # feedback

@@ -41,7 +41,8 @@ def select_cells(suite: str | None = None, level: str | None = None) -> tuple[st
 
 @functools.lru_cache(maxsize=1)
 def optimal_lengths() -> dict[str, int]:
-    """Optimal plan lengths per task id, from ``problems/gsr-bench/baselines.json`` (empty if absent);
+    """Optimal plan lengths per task id, from ``problems/gsr-bench/baselines.json`` (empty if absent)
+    and the generated evaluation sets' ``problems/splits/{dev,test2}.json``;
     where Fast Downward's optimal search timed out, the shortest verified plan any planner found."""
     from gsr_sym.tasks.freeze import benchmark_dir
 
@@ -54,6 +55,13 @@ def optimal_lengths() -> dict[str, int]:
         if r.get("status") == "solved" and r.get("verified") and r.get("length") is not None:
             best[r["task"]] = min(best.get(r["task"], r["length"]), r["length"])
     best.update({k: v for k, v in data.get("optimal_length", {}).items() if v is not None})
+    # the generated evaluation sets (gsr_sym/train/splits.py): the same budget rule for their tasks
+    for name in ("dev", "test2"):
+        split = benchmark_dir().parent / "splits" / f"{name}.json"
+        if split.is_file():
+            for row in json.loads(split.read_text(encoding="utf-8")).get("tasks", []):
+                if row.get("optimal_length") is not None:
+                    best.setdefault(row["id"], row["optimal_length"])
     return best
 
 

@@ -29,7 +29,8 @@ from gsr_sym.train.sft import last_checkpoint, log_callback
 
 #: config name -> function name in gsr_sym.rewards
 REWARDS = {"step": "step_reward", "grounding": "grounding_reward", "termination": "termination_reward",
-           "total": "total_reward", "progress": "progress_reward", "quote": "quote_reward"}
+           "total": "total_reward", "progress": "progress_reward", "quote": "quote_reward",
+           "distance": "distance_reward"}
 
 
 def reward_functions(weights: dict[str, float], options: dict[str, float]) -> tuple[list[Any], list[float]]:
