@@ -33,6 +33,17 @@
 ;; Goals may also say (beside a b) (also nextto) and (under a b): the compiler reads them as
 ;; "a on a region anchored beside / under b, or a and b on one furniture surface" and
 ;; "a on a region beneath b" (docs/household.md#next-to-and-under).
+;; Substances (BEHAVIOR's particle systems: dust, stains, water, salt …) are objects of type
+;; substance, related to things by fluents, never located: (covered x s) s is on x, (filled c s) c is
+;; full of s, (contains c s) some s is in c, (saturated t s) t is soaked with s.  What a thing does
+;; with them is BEHAVIOR's knowledge base, compiled to static facts: (removes t s) the tool t wipes s
+;; off, (removes-soaked t s w) it does while soaked with w (a rag takes mud off only wet),
+;; (absorbs t) it soaks up a liquid, (insource x s) x gives s (a sink water, a salt shaker salt;
+;; (flows x): it needs no switch, else it gives s while turned on).  The skills: clean (the held tool
+;; wipes s off x), soak (the held tool in a source or a container of s), fill (the held container
+;; at a source), pour (some of what the held container holds into another), apply (the held
+;; shaker, atomizer or container puts s on x).  They delete nothing but what they clean: pouring or
+;; applying leaves some s where it came from.
 ;; docs/household.md explains each choice; docs/departures.md lists what stays out.
 (define (domain household)
   (:requirements :strips :typing)
@@ -95,7 +106,17 @@
     (inner-within ?c - physical ?m - count)
     ;; placed next to each other by place-next-to (both directions), and neither moved since
     (beside ?a - physical ?b - physical)
-    (apart ?x - physical))
+    (apart ?x - physical)
+    ;; substances (BEHAVIOR's particle systems), above
+    (covered ?x - physical ?s - substance)
+    (filled ?c - physical ?s - substance)
+    (contains ?c - physical ?s - substance)
+    (saturated ?t - physical ?s - substance)
+    (insource ?x - physical ?s - substance)
+    (flows ?x - physical)
+    (removes ?t - physical ?s - substance)
+    (removes-soaked ?t - physical ?s - substance ?w - substance)
+    (absorbs ?t - physical))
 
   (:action pick
     :parameters (?o - movable ?s - physical)
@@ -220,4 +241,61 @@
   (:action turn-off
     :parameters (?a - physical)
     :precondition (and (handempty) (switchable ?a) (turned-on ?a))
-    :effect (and (turned-off ?a) (not (turned-on ?a)))))
+    :effect (and (turned-off ?a) (not (turned-on ?a))))
+
+  ;; the held tool wipes s off x (BEHAVIOR's particleRemover with no condition: a rag and dust)
+  (:action clean
+    :parameters (?x - physical ?t - movable ?s - substance)
+    :precondition (and (holding ?t) (removes ?t ?s) (covered ?x ?s))
+    :effect (and (not (covered ?x ?s))))
+
+  ;; the same for a substance the tool removes only while soaked with w (a rag and mud: wet)
+  (:action clean-soaked
+    :parameters (?x - physical ?t - movable ?s - substance ?w - substance)
+    :precondition (and (holding ?t) (removes-soaked ?t ?s ?w) (saturated ?t ?w) (covered ?x ?s))
+    :effect (and (not (covered ?x ?s))))
+
+  ;; the held tool soaks up s at a source that needs no switch, one that is on, or in a container of s
+  (:action soak
+    :parameters (?t - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?t) (absorbs ?t) (insource ?x ?s) (flows ?x))
+    :effect (and (saturated ?t ?s)))
+
+  (:action soak-switched
+    :parameters (?t - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?t) (absorbs ?t) (insource ?x ?s) (turned-on ?x))
+    :effect (and (saturated ?t ?s)))
+
+  (:action soak-in
+    :parameters (?t - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?t) (absorbs ?t) (contains ?x ?s) (opened ?x))
+    :effect (and (saturated ?t ?s)))
+
+  ;; the held open container fills with s at a source (one that needs no switch, or one that is on)
+  (:action fill
+    :parameters (?c - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?c) (container ?c) (opened ?c) (insource ?x ?s) (flows ?x))
+    :effect (and (filled ?c ?s) (contains ?c ?s)))
+
+  (:action fill-switched
+    :parameters (?c - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?c) (container ?c) (opened ?c) (insource ?x ?s) (turned-on ?x))
+    :effect (and (filled ?c ?s) (contains ?c ?s)))
+
+  ;; some of what the held container holds into an open container
+  (:action pour
+    :parameters (?c - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?c) (contains ?c ?s) (container ?x) (opened ?x))
+    :effect (and (contains ?x ?s)))
+
+  ;; the held shaker or atomizer (a source of s: BEHAVIOR's particleApplier), or a container of s,
+  ;; puts s on x
+  (:action apply
+    :parameters (?h - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?h) (insource ?h ?s))
+    :effect (and (covered ?x ?s)))
+
+  (:action apply-poured
+    :parameters (?h - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?h) (contains ?h ?s))
+    :effect (and (covered ?x ?s))))

@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Mapping
 from typing import Any
 
-from gsr_sym.compile import PREDICATE_STATES, SG_RELATIONS
+from gsr_sym.compile import PREDICATE_RELATIONS, PREDICATE_STATES, SG_RELATIONS
 from gsr_sym.delta import Delta
 from gsr_sym.pddl.domain import Atom
 
@@ -200,7 +200,7 @@ class _Fast:
 
 
 #: predicates whose atoms the scene graph, the ΔSG or the gripper show
-_VISIBLE = frozenset((*SG_RELATIONS, *PREDICATE_STATES, "holding", "handempty", "beside"))
+_VISIBLE = frozenset((*SG_RELATIONS, *PREDICATE_STATES, *PREDICATE_RELATIONS, "holding", "handempty", "beside"))
 
 
 class _Seen:

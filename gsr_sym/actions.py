@@ -15,6 +15,24 @@ command                  also written as
 ``END``                  ``Task End``, ``done``
 =======================  =========================================================
 
+The household domain adds ``place next to X`` and the substance skills (BEHAVIOR's particle
+systems; ``S`` names the substance, implied when left out):
+
+=========================  ========================================================
+command                    what it does
+=========================  ========================================================
+``clean X``                the held tool wipes a substance off X (``clean S off X``;
+                           also ``wipe``, ``scrub``)
+``soak in X``              the held tool soaks up what source or container X gives
+                           (``soak S in X``)
+``fill from X``            the held container fills at source X (``fill S from X``)
+``pour into X``            some of what the held container holds into X
+                           (``pour S into X``)
+``apply to X``             the held shaker, atomizer or container puts its substance
+                           on X (``apply S to X``; also ``spray``, ``sprinkle``,
+                           ``pour … on``)
+=========================  ========================================================
+
 The held object is implied for place; ``place X on Y`` is also read, and X
 must then be the held object.  A structured action is ``{"action": "pick",
 "args": ["X"]}`` (action names ``pick``, ``place_on``, ``place_inside``,
@@ -48,9 +66,14 @@ ARITY = {"pick": 1, "place_on": 1, "place_inside": 1, "open": 1, "close": 1, "tu
 #: Verbs only some domains have (the household domain's ``place next to X``): not in VERBS, so
 #: the GSR-Bench action space (VERBS × ids) is unchanged; a domain without the action answers
 #: ``unknown_action``.
-EXTRA_VERBS = ("place_next_to",)
-VERB_TEXT["place_next_to"] = "place next to"
-ARITY["place_next_to"] = 1
+EXTRA_VERBS = ("place_next_to", "clean", "soak", "fill", "pour", "apply")
+VERB_TEXT.update({"place_next_to": "place next to", "clean": "clean", "soak": "soak in", "fill": "fill from",
+                  "pour": "pour into", "apply": "apply to"})
+ARITY.update({v: 1 for v in EXTRA_VERBS})
+#: The substance verbs: the written form with the substance named (``clean S off X``).
+SUBSTANCE_VERBS = {"clean": "clean {s} off {x}", "soak": "soak {s} in {x}", "fill": "fill {s} from {x}",
+                   "pour": "pour {s} into {x}", "apply": "apply {s} to {x}"}
+_SUB = r"(?:(?P<sub>\S+)\s+)?"
 
 _OBJ = r"(?P<obj>\S+)"
 _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
@@ -60,6 +83,12 @@ _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
         ("place_inside", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:inside|in|into)\s+{_OBJ}"),
         ("place_next_to", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:next\s+to|beside)\s+{_OBJ}"),
         ("place_on", rf"(?:place|put)\s+(?:(?P<held>\S+)\s+)?(?:on\s+top\s+of|onto|on)\s+{_OBJ}"),
+        ("clean", rf"(?:clean|wipe|scrub)\s+(?:(?P<sub>\S+)\s+(?:off(?:\s+of)?|from)\s+)?{_OBJ}"),
+        ("soak", rf"soak\s+{_SUB}(?:in|at|from)\s+{_OBJ}"),
+        ("fill", rf"fill\s+{_SUB}(?:from|at)\s+{_OBJ}"),
+        ("pour", rf"pour\s+{_SUB}(?:into|inside|in)\s+{_OBJ}"),
+        ("apply", rf"(?:apply|spray|sprinkle|pour)\s+{_SUB}(?:to|onto|on)\s+{_OBJ}"),
+        ("apply", rf"(?:spray|sprinkle)\s+{_OBJ}"),
         ("open", rf"open\s+{_OBJ}"),
         ("close", rf"close\s+{_OBJ}"),
         ("turn_on", rf"(?:turn|switch)\s+on\s+{_OBJ}"),
@@ -70,7 +99,7 @@ _LOOSE: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
     (verb, re.compile(p.pattern.replace(r"(?P<obj>\S+)", r"(?P<obj>\S+(?:\s+\S+)+)"), re.IGNORECASE))
     for verb, p in _PATTERNS if verb != "end")
 _VERB_WORDS = re.compile(r"^(?:pick|grasp|grab|place|put|open|close|turn|switch|end|task|done|move|push|pull|"
-                         r"pour|wipe|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
+                         r"pour|wipe|clean|scrub|soak|fill|apply|spray|sprinkle|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
 _MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:[ \t]*", re.IGNORECASE)
 # no \s* around the separators: a long run of spaces would make the split quadratic (pieces are stripped)
 _SPLIT = re.compile(r"\n|;|,|\band then\b|\bthen\b|\band\b", re.IGNORECASE)
@@ -78,7 +107,10 @@ _STRUCT_NAMES = {v.replace("_", ""): v for v in VERBS} | {"placeon": "place_on",
                                                            "placein": "place_inside", "putinside": "place_inside",
                                                            "puton": "place_on", "taskend": "end",
                                                            "placenextto": "place_next_to", "putnextto": "place_next_to",
-                                                           "placebeside": "place_next_to"}
+                                                           "placebeside": "place_next_to", "clean": "clean",
+                                                           "soak": "soak", "soakin": "soak", "fill": "fill",
+                                                           "fillfrom": "fill", "pour": "pour", "pourinto": "pour",
+                                                           "apply": "apply", "applyto": "apply"}
 
 
 class ParseStatus(str, enum.Enum):
@@ -98,10 +130,14 @@ class Command:
     verb: str
     args: tuple[str, ...] = ()
     held: str | None = None
+    #: the substance a substance verb names (``clean dust_1 off plate_1``); None when implied
+    substance: str | None = None
 
     def __str__(self) -> str:
         if self.verb == "end":
             return "END"
+        if self.substance is not None:
+            return SUBSTANCE_VERBS[self.verb].format(s=self.substance, x=" ".join(self.args))
         if self.held is not None:  # place X on Y / place X inside Y
             word = {"place_on": "on", "place_inside": "inside", "place_next_to": "next to"}[self.verb]
             return f"place {self.held} {word} {' '.join(self.args)}"
@@ -182,7 +218,10 @@ def _match(text: str) -> Command | None:
             held = m.groupdict().get("held")
             if held is not None and held.lower() in ("the", "it", "object"):
                 held = None
-            return Command(verb, (obj.strip(",;"),), held)
+            sub = m.groupdict().get("sub")
+            if sub is not None and sub.lower() in ("the", "it", "some"):
+                sub = None
+            return Command(verb, (obj.strip(",;"),), held, sub)
     return None
 
 
@@ -242,7 +281,8 @@ def _loose(raw: str, text: str, ids: Collection[str] | None) -> Parsed | None:
 
 def _check_ids(raw: str, cmd: Command | PDDLCall, ids: Collection[str] | None) -> Parsed:
     if ids is not None:
-        names = list(cmd.args) + ([cmd.held] if isinstance(cmd, Command) and cmd.held else [])
+        names = list(cmd.args) + ([cmd.held] if isinstance(cmd, Command) and cmd.held else []) \
+            + ([cmd.substance] if isinstance(cmd, Command) and cmd.substance else [])
         for a in names:
             if a not in ids:
                 hint = closest(a, ids)

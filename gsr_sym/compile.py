@@ -16,6 +16,10 @@ state full/empty/folded/…   ``(full x)`` … (no meta-skill changes them)
 robot holding X / empty     ``(holding x)`` / ``(handempty)``
 colour attribute            ``(has-color x red)``, colours are objects of type color
 parts (drawers, top first)  ``(part-of d cab)``, ``(guard upper lower)``
+``X covered S`` … (household)  ``(covered x s)``, ``(filled c s)``, ``(contains c s)`` (SG ``C holds S``),
+                            ``(saturated t s)``, ``(insource x s)`` (static; ``(flows x)`` when x
+                            has no switch); a tool's ``removes`` / ``removes_when`` / ``absorbs``
+                            attributes: ``(removes t s)``, ``(removes-soaked t s w)``, ``(absorbs t)``
 (derived, never in the SG)  ``(clear x)``, ``(uncontained x)``; household: ``(apart x)``, and for a
                             support of capacity N > 1 ``(level s countK)`` over count objects, for
                             a container of capacity N ``(inner-level c countK)`` (things inside)
@@ -54,6 +58,11 @@ STATE_PREDICATES = {"open": "opened", "closed": "closed", "on": "turned-on", "of
                     "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded"}
 PREDICATE_STATES = {v: k for k, v in STATE_PREDICATES.items()}
 SG_RELATIONS = ("ontop", "inside")
+#: Substance relations of the scene graph -> PDDL predicates (household; ``holds`` is BEHAVIOR's contains).
+SUBSTANCE_PREDICATES = {"covered": "covered", "filled": "filled", "holds": "contains", "saturated": "saturated",
+                        "insource": "insource"}
+#: PDDL predicate -> scene-graph relation, for the fluent ones (what ΔSG and to_graph show as edges).
+PREDICATE_RELATIONS = {v: k for k, v in SUBSTANCE_PREDICATES.items() if k != "insource"}
 #: Where an anchored region lies relative to its anchor (node attribute ``side``, household domain).
 REGION_SIDES = ("left_of", "right_of", "in_front_of", "behind", "next_to", "under")
 #: Goal relations that are read through regions (domains with the ``anchored`` predicate).
@@ -197,6 +206,9 @@ class Problem:
                     edges.append(e)
                     keep.add(atom)
         edges += sorted(Edge(names[a[1]], a[0], names[a[2]]) for a in located.values() if a not in keep)
+        if "covered" in self.domain.predicates:  # substances (household): the fluent ones from the state
+            edges += sorted(Edge(names[a[1]], PREDICATE_RELATIONS[a[0]], names[a[2]]) for a in state
+                            if a[0] in PREDICATE_RELATIONS and (a[0], a[1], a[2]) not in keep)
         if "beside" in self.domain.predicates:  # placed next to each other (household): one edge per pair
             have = set(edges)
             edges += sorted(e for e in {_beside_edge(names[a[1]], names[a[2]]) for a in state if a[0] == "beside"}
@@ -363,7 +375,8 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
 #: fixed state words (full, empty, folded, unfolded)
 _STATIC_ADDS = frozenset({"zero", "succ", "positive", "room-for", "inner-within", "support", "container", "openable",
                           "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
-                          "fits", "bears", "anchored", "beneath"})
+                          "fits", "bears", "anchored", "beneath", "insource", "flows", "removes", "removes-soaked",
+                          "absorbs"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
                           "clear", "opened", "closed", "turned-on", "turned-off"})
 
@@ -422,6 +435,8 @@ def _compile(graph: SceneGraph, bundle: DomainBundle, goal: str | SExpr | None, 
     _gripper_facts(b)
     _node_facts(b)
     _household_facts(b)
+    if "covered" in b.domain.predicates:
+        _substance_facts(b)
     problem = _problem(b, name, instruction)
     return problem.with_goal(goal, instruction) if goal is not None else problem
 
@@ -717,6 +732,58 @@ def _household_facts(b: _Build) -> None:
             static.append(("guard", x, x))
 
 
+def _substance_facts(b: _Build) -> None:
+    """Substances (household): each substance edge as its atom, its target a substance node; a source
+    with no switch flows; and each tool's knowledge (BEHAVIOR's particleRemover, read by the importer
+    into its node's attributes): ``removes`` (substance ids it wipes off), ``removes_when`` (substance
+    id -> the substance ids it must be soaked with, any one), ``absorbs`` (it can be soaked)."""
+    graph, domain, ids, cats, static, fluent = b.graph, b.domain, b.ids, b.cats, b.static, b.fluent
+
+    def substance(sid: object, where: str) -> str:
+        if not isinstance(sid, str) or sid not in graph._index:
+            raise CompileError(f"'{shown(str(sid))}' is not a node", where=where)
+        if not domain.is_subtype(cats[sid].type, "substance"):
+            raise CompileError(f"{sid} is {a_noun(cats[sid].name)}, not a substance", where=where)
+        return ids[sid]
+
+    for e in graph.edges:
+        pred = SUBSTANCE_PREDICATES.get(e.relation)
+        if pred is None:
+            continue
+        s = substance(e.target, f"edge '{e}'")
+        x = ids[e.source]
+        if domain.is_subtype(cats[e.source].type, "substance"):
+            raise CompileError(f"{e.source} is a substance; only things are {e.relation}", where=f"edge '{e}'")
+        if pred == "insource":
+            static.append((pred, x, s))
+            if not cats[e.source].switchable:
+                static.append(("flows", x))
+        else:
+            fluent.append((pred, x, s))
+    for n in graph.nodes:
+        a = n.attributes
+        if not a or not ("removes" in a or "removes_when" in a or "absorbs" in a):
+            continue
+        where, x = f"node '{n.id}': attributes", ids[n.id]
+        removes = a.get("removes", [])
+        if not isinstance(removes, list):
+            raise CompileError("'removes' is a list of substance ids", where=f"{where}.removes")
+        for sid in removes:
+            static.append(("removes", x, substance(sid, f"{where}.removes")))
+        when = a.get("removes_when", {})
+        if not isinstance(when, dict) or not all(isinstance(v, list) for v in when.values()):
+            raise CompileError("'removes_when' maps a substance id to the substance ids the tool must be soaked "
+                               "with", where=f"{where}.removes_when")
+        for sid, soaks in when.items():
+            s = substance(sid, f"{where}.removes_when")
+            for wid in soaks:
+                static.append(("removes-soaked", x, s, substance(wid, f"{where}.removes_when.{sid}")))
+        if a.get("absorbs") is True:
+            static.append(("absorbs", x))
+        elif "absorbs" in a and a["absorbs"] is not False:
+            raise CompileError("'absorbs' is true or false", where=f"{where}.absorbs")
+
+
 def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
     """The problem: its PDDL name, the initial state and its static part (what no action changes,
     also full/empty/folded/unfolded: states no meta-skill touches), and the index the verifier
@@ -737,6 +804,8 @@ def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
         possible.add("inner-within")
     if "anchored" in domain.predicates:
         possible |= {"anchored", "beneath"}
+    if "covered" in domain.predicates:
+        possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs"}
     if possible <= sp and not (_FLUENT_ADDS & sp):
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
         # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);

@@ -66,7 +66,7 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
     if p == "holding":
         held = _held(state)
         if x == "?o" or held is None:
-            return f"the gripper is empty; {verb} needs the object to place in the gripper"
+            return f"the gripper is empty; {verb} needs {_HELD_FOR.get(verb, 'the object to place')} in the gripper"
         return f"the gripper holds {w(held)}, not {w(x)}"
     if p == "clear":
         if _held(state) == x:
@@ -123,12 +123,32 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; {_AFFORDANCE_SENTENCES[p]}"
     if p == "guard":
         return f"{w(x)} does not block {w(args[1])}"
+    if p in _SUBSTANCE_SENTENCES:  # household: substances (BEHAVIOR's particle systems)
+        s_ = w(args[-1]) if not args[-1].startswith("?") else "that substance"
+        text = _SUBSTANCE_SENTENCES[p].format(x=w(x), s=s_, verb=verb, kind=a_noun(types.get(x, "?")),
+                                              s1=w(args[1]) if len(args) > 1 else "")
+        return text
     word = PREDICATE_STATES.get(p)
     if word:
         return f"{w(x)} is not {word}"
     return f"({' '.join((p, *(w(a) for a in args)))}) does not hold"
 
 
+#: what each substance verb needs in the gripper (household)
+_HELD_FOR = {"clean": "a cleaning tool", "soak in": "a tool to soak", "fill from": "an open container",
+             "pour into": "a container of something", "apply to": "a shaker, an atomizer or a container of something"}
+#: substance preconditions (household): fluent ones say what the state lacks, static ones what the thing is
+_SUBSTANCE_SENTENCES = {
+    "covered": "{x} is not covered with {s}",
+    "saturated": "{x} is not soaked with {s}; soak it in a source of {s} first",
+    "contains": "{x} holds no {s}",
+    "filled": "{x} is not full of {s}",
+    "removes": "{x} is {kind}, which does not clean {s1} off things",
+    "removes-soaked": "{x} is {kind}, which does not clean {s1} off things when soaked with {s}",
+    "absorbs": "{x} is {kind}, which soaks nothing up",
+    "insource": "{x} is {kind}, which gives no {s}",
+    "flows": "{x} gives nothing unless it is turned on",
+}
 #: counted room (household): predicate -> (the relation counted, its within predicate, where the things
 #: are, what is counted, the kind of object)
 _SUPPORT_ROOM = ("ontop", "room-for", "on top", "what stands on it", "support")

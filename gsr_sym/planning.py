@@ -229,7 +229,18 @@ def to_command(problem: Problem, action: str) -> str:
         return f"{name.replace('-', ' ')} {ids[0]}"
     if name in ("place-next-to", "place-next-to-counted") and "place_next_to" in _verb_text():  # once the action language reads it
         return f"place next to {ids[1]}"
+    if name in ("clean", "clean-soaked"):  # household substance skills: the substance named, as planned
+        return f"clean {ids[2]} off {ids[0]}"
+    written = _SUBSTANCE_COMMANDS.get(name)
+    if written is not None:
+        return written.format(s=ids[2], x=ids[1])
     return action  # the verifier reads a ground PDDL action as it is
+
+
+#: the household substance schemas other than clean, as commands ((held, X, substance) parameters)
+_SUBSTANCE_COMMANDS = {"soak": "soak {s} in {x}", "soak-switched": "soak {s} in {x}", "soak-in": "soak {s} in {x}",
+                       "fill": "fill {s} from {x}", "fill-switched": "fill {s} from {x}", "pour": "pour {s} into {x}",
+                       "apply": "apply {s} to {x}", "apply-poured": "apply {s} to {x}"}
 
 
 def _verb_text() -> dict[str, str]:

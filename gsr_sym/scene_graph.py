@@ -22,8 +22,14 @@ from typing import Any
 from gsr_sym._suggest import did_you_mean
 from gsr_sym.errors import SceneGraphError, shown
 
-#: Relations a scene graph may use; the last two are stored as their inverses.
-RELATIONS = ("ontop", "inside", "beside", "under", "contains")
+#: Substance relations (household, after BEHAVIOR's particle systems): ``X covered S`` (dust, a stain,
+#: water on X), ``C filled S`` (C full of S), ``C holds S`` (some S in C: BEHAVIOR's ``contains``;
+#: ``contains`` here is the inverse of ``inside``), ``T saturated S`` (a rag soaked with S) and
+#: ``X insource S`` (X gives S: a sink water, a salt shaker salt).  S is a substance node; none of
+#: them locates anything, and a substance may be in any number of them.
+SUBSTANCE_RELATIONS = ("covered", "filled", "holds", "saturated", "insource")
+#: Relations a scene graph may use; under and contains are stored as their inverses.
+RELATIONS = ("ontop", "inside", "beside", "under", "contains", *SUBSTANCE_RELATIONS)
 INVERSE = {"under": "ontop", "contains": "inside"}
 #: Object states, in complementary pairs.
 STATE_PAIRS = (("open", "closed"), ("on", "off"), ("empty", "full"), ("folded", "unfolded"))
@@ -259,13 +265,16 @@ def scene_graph(nodes: Iterable[Node], edges: Iterable[Edge], holding: str | Non
             problems.append(f"edge '{_e(e)}': no node '{shown(tgt)}'{_hint(problems, tgt, index)}")
         if src == tgt:
             problems.append(f"edge '{_e(e)}': relates a node to itself")
+        locates = True
         if rel == "ontop" or rel == "inside":
             c = e  # already in its canonical direction: kept, not rebuilt
         else:
             c = canonical_edge(src, rel, tgt)
-            if rel != "beside":  # under/contains: the target is the object located
+            if rel in INVERSE:  # under/contains: the target is the object located
                 at, to = to, at
-        if c.relation != "beside" and at is not None and to is not None:
+            else:  # beside and the substance relations locate nothing
+                locates = False
+        if locates and at is not None and to is not None:
             had = support[at]
             if had is None:
                 support[at], up[at] = c, to

@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from gsr_sym._suggest import Keys, Pool
-from gsr_sym.actions import VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
-from gsr_sym.compile import PREDICATE_STATES, Problem, _beside_edge
+from gsr_sym.actions import SUBSTANCE_VERBS, VERB_TEXT, Command, Parsed, ParseStatus, PDDLCall, parse_reply
+from gsr_sym.compile import PREDICATE_RELATIONS, PREDICATE_STATES, Problem, _beside_edge
 from gsr_sym._grounder import grounder_of
 from gsr_sym._plan_loop import (_FIXED, _MISSING, _PICK, _PLACE, EMPTY, LAYER_AT, LAYER_ATOMS, _Applied, _Fast,
                                _Layered, _LayeredState, _Seen, _Where)
@@ -263,6 +263,8 @@ class Verifier:
         self._capped = frozenset(a[1] for a in problem.static if a[0] == "inner-within") \
             if "inner-within" in d.predicates else frozenset()
         self._pairs = "pick-beside" in self._schemas
+        #: household: substances (covered, filled, contains, saturated) are edges of the scene graph
+        self._substances = "covered" in d.predicates
         self._by_type: dict[str, tuple[str, ...]] = {}
 
     # -- grounding ------------------------------------------------------------
@@ -410,6 +412,10 @@ class Verifier:
             if x in self._counted:
                 return self._fill((("place-on-counted", (o, x, None, None)),), state)
             return self._grounded("place-on", (o, x))
+        if verb in SUBSTANCE_VERBS:
+            o = where.held or "?o"
+            sub = self._ids.get(cmd.substance) if cmd.substance is not None else None
+            return self._fill(tuple((name, args(o, x, sub)) for name, args in _SUBSTANCE_SCHEMAS[verb]), state)
         if verb == "open":
             return self._grounded("open", (x, self._guard.get(x, x)))
         if verb == "close":
@@ -593,6 +599,10 @@ class Verifier:
         if isinstance(cmd, Command) and cmd.verb == "place_next_to" and "place-next-to" not in self._schemas:
             return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
                     "'place next to'; use place on", str(cmd), None)
+        if isinstance(cmd, Command) and cmd.verb in SUBSTANCE_VERBS and \
+                _SUBSTANCE_SCHEMAS[cmd.verb][0][0] not in self._schemas:
+            return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
+                    f"'{VERB_TEXT[cmd.verb]}' (no substances)", str(cmd), None)
         return None
 
     def _apply(self, index: int, text: str, command: str, g: Grounded, state: "State | set[Atom]", where: _Where,
@@ -711,6 +721,13 @@ class Verifier:
         w = self._word
         added_edges = tuple(sorted(Edge(w(a[1]), a[0], w(a[2])) for a in add if a[0] in ("ontop", "inside")))
         removed_edges = tuple(sorted(Edge(w(a[1]), a[0], w(a[2])) for a in removed if a[0] in ("ontop", "inside")))
+        if self._substances:  # substances (household): covered, filled, holds, saturated edges
+            rel = PREDICATE_RELATIONS
+            more_add = [Edge(w(a[1]), rel[a[0]], w(a[2])) for a in add if a[0] in rel]
+            more_del = [Edge(w(a[1]), rel[a[0]], w(a[2])) for a in removed if a[0] in rel]
+            if more_add or more_del:
+                added_edges = tuple(sorted((*added_edges, *more_add)))
+                removed_edges = tuple(sorted((*removed_edges, *more_del)))
         if self._pairs:  # placed next to each other (household): the beside edge, once per pair
             added_edges = tuple(sorted({*added_edges, *(_beside_edge(w(a[1]), w(a[2])) for a in add
                                                         if a[0] == "beside")}))
@@ -853,6 +870,18 @@ class Verifier:
                 halted = ErrorKind.NOT_CHECKED
         final = state if type(state) is _LayeredState else frozenset(state)
         return PlanReport(self.problem, tuple(steps), final, mode, init_prog, ended)
+
+
+#: the substance verbs' schemas (household), tried in order, each with its arguments from (held, X,
+#: substance or None); a None is filled from the state (Verifier._fill)
+_SUBSTANCE_SCHEMAS = {
+    "clean": (("clean", lambda o, x, s: (x, o, s)), ("clean-soaked", lambda o, x, s: (x, o, s, None))),
+    "soak": (("soak", lambda o, x, s: (o, x, s)), ("soak-switched", lambda o, x, s: (o, x, s)),
+             ("soak-in", lambda o, x, s: (o, x, s))),
+    "fill": (("fill", lambda o, x, s: (o, x, s)), ("fill-switched", lambda o, x, s: (o, x, s))),
+    "pour": (("pour", lambda o, x, s: (o, x, s)),),
+    "apply": (("apply", lambda o, x, s: (o, x, s)), ("apply-poured", lambda o, x, s: (o, x, s))),
+}
 
 
 def _with(args: tuple[str | None, ...], free: list[int], combo: tuple[str, ...]) -> tuple[str, ...]:

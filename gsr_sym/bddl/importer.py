@@ -33,6 +33,11 @@ _ON = {"on", "ontop", "onfloor", "ontop_of"}
 _IN = {"in", "inside"}
 _STATE = {"folded": ("folded", "folded"), "unfolded": ("unfolded", "unfolded"), "open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
           "turnon": ("on", "turned-on"), "toggled_on": ("on", "turned-on"), "turnoff": ("off", "turned-off")}
+#: BEHAVIOR's substance relations -> the scene graph's (household; BEHAVIOR's contains is ``holds``)
+_SUBSTANCE = {"covered": "covered", "filled": "filled", "contains": "holds", "saturated": "saturated",
+              "insource": "insource"}
+#: the goal predicate of each (``holds`` is the PDDL ``contains``)
+_SUBSTANCE_GOAL = {"covered": "covered", "filled": "filled", "contains": "contains", "saturated": "saturated"}
 _UNSUPPORTED = {"nextto": "the gsr domain has no next-to relation", "under": "the gsr domain has no under relation",
                 "touching": "the domain has no touching relation",
                 "inroom": "rooms are not part of the scene graph"}
@@ -168,6 +173,7 @@ class _Build:
     moved: set[str] = field(default_factory=set)  # BDDL categories the goal places somewhere
     impossible: dict[str, str] = field(default_factory=dict)  # goal atoms of a state the thing lacks -> why
     trivial: list[Dropped] = field(default_factory=list)  # goal literals that hold whatever happens
+    substance_edges: list[tuple[str, str, str]] = field(default_factory=list)  # (thing, relation, substance)
 
     def drop(self, what: str, why: str, node: Expr | Sym | None = None) -> None:
         d = Dropped(what, why, self.task.where(node) if node is not None else self.task.source, self.in_goal)
@@ -220,8 +226,11 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household", *,
             raise WeakenedGoal(task.source, lost, _dname(b), empty=True)
         if b.weakened and not allow_weakened:
             raise WeakenedGoal(task.source, lost, _dname(b))
+    if "covered" in bundle.domain.predicates:
+        _tools(b)
     scene = {"nodes": list(b.nodes.values()),
-             "edges": [[s, rel, t] for s, (rel, t) in b.edges.items()], "robot": {"holding": None}}
+             "edges": [[s, rel, t] for s, (rel, t) in b.edges.items()] + [list(e) for e in b.substance_edges],
+             "robot": {"holding": None}}
     for n in scene["nodes"]:
         if not n.get("parts"):
             n.pop("parts", None)
@@ -387,6 +396,18 @@ def _relation(b: _Build, pred: str, a: _Ref, t: _Ref) -> tuple[str, str, bool]:
 def _init(b: _Build, lit: Expr) -> None:
     head = lit.head or ""
     args = lit.items[1:]
+    substances = "covered" in b.table.bundle.domain.predicates
+    if substances and head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _SUBSTANCE:
+        return  # (not (covered x dust)): what the scene graph says when it has no such edge
+    if substances and head in _SUBSTANCE and len(args) == 2:
+        pair = _substance_pair(b, lit, args)
+        if pair is not None:
+            # a full container also holds some (BEHAVIOR: filled implies contains)
+            for rel in (_SUBSTANCE[head], "holds") if head == "filled" else (_SUBSTANCE[head],):
+                edge = (pair[0], rel, pair[1])
+                if edge not in b.substance_edges:
+                    b.substance_edges.append(edge)
+        return
     if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head not in _STATE:
         inner = args[0].head or ""
         b.drop(b.task.echo(lit), _UNSUPPORTED.get(inner, f"'{inner}' is not a relation or state the {_dname(b)} domain has"),
@@ -648,6 +669,12 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
             b.impossible[atom] = (f"{x.node} is a {cat.name}, which is never {state} in the {_dname(b)} domain; "
                                   "the negation holds whatever happens")
         return atom
+    if head in _SUBSTANCE_GOAL and len(names) == 2 and "covered" in b.table.bundle.domain.predicates:
+        pair = _substance_pair(b, e, names)
+        if pair is None:
+            b.weakened = True
+            return None
+        return f"({_SUBSTANCE_GOAL[head]} {pair[0]} {pair[1]})"
     if head in ("nextto", "under") and len(names) == 2 and "anchored" in b.table.bundle.domain.predicates:
         a, t = _ref(b, names[0]), _ref(b, names[1])
         if a is None or t is None:
@@ -664,6 +691,61 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
     b.drop(b.task.echo(e), _UNSUPPORTED.get(head, f"'{head}' is not a relation or state the {_dname(b)} domain has")
            + "; the goal no longer asks for it", e)
     return None
+
+
+def _substance_pair(b: _Build, lit: Expr, args: list) -> tuple[str, str] | None:
+    """(thing node, substance node) of ``(covered x s)`` and its kin, or None (dropped, with why)."""
+    x, sub = _ref(b, args[0]), _ref(b, args[1])
+    if x is None or sub is None:
+        b.drop(b.task.echo(lit), "it names something that was dropped", lit)
+        return None
+    if b.cats[sub.node] != "substance":
+        b.drop(b.task.echo(lit), f"{sub.node} is a {b.cats[sub.node]}, not a substance", lit)
+        return None
+    if x.role != "object" or b.cats[x.node] == "substance":
+        b.drop(b.task.echo(lit), f"{x.node} is not a thing a substance can be on or in", lit)
+        return None
+    return x.node, sub.node
+
+
+def _tools(b: _Build) -> None:
+    """What each thing wipes off (BEHAVIOR's ``particleRemover``, read from the ``bddl`` package): node
+    attributes ``removes`` (the scene's substances it always removes), ``removes_when`` (substance ->
+    the substances it must be soaked with, any one) and ``absorbs`` (a remover can be soaked)."""
+    from gsr_sym.bddl.knowledge import remover
+
+    by_synset: dict[str, list[str]] = {}
+    for nid, cat in b.cats.items():
+        if cat == "substance":
+            by_synset.setdefault(str(b.nodes[nid]["attributes"].get("bddl", "")).lower(), []).append(nid)
+    if not by_synset:
+        return
+    for nid in list(b.nodes):
+        syn = str(b.nodes[nid]["attributes"].get("bddl", ""))
+        if b.cats.get(nid) == "substance" or ".n." not in syn:
+            continue
+        key = ("remover", syn)
+        if key not in b.resolved:
+            b.resolved[key] = remover(syn)
+        conds = b.resolved[key]
+        if conds is None:
+            continue
+        attrs = b.nodes[nid]["attributes"]
+        attrs["absorbs"] = True
+        removes: list[str] = []
+        when: dict[str, list[str]] = {}
+        for sub_syn, need in conds.items():
+            for sid in by_synset.get(sub_syn, ()):
+                if not need:
+                    removes.append(sid)
+                elif all(c == "saturated" for c, _ in need):
+                    soaks = [w for _, ws in need for w in by_synset.get(ws, ())]
+                    if soaks:
+                        when[sid] = soaks
+        if removes:
+            attrs["removes"] = sorted(removes)
+        if when:
+            attrs["removes_when"] = {k: when[k] for k in sorted(when)}
 
 
 def _has_state(b: _Build, cat: Any, state: str) -> bool:

@@ -9,7 +9,9 @@ it (its ``__init__`` pulls ``future`` and ``nltk``), parses the hierarchy once a
 
 - :func:`knowledge` — the :class:`Knowledge` (abilities and hypernym chain of each synset), or None
   when the package is not installed;
-- :func:`activity_files` — every activity's problem files, sorted.
+- :func:`activity_files` — every activity's problem files, sorted;
+- :func:`remover` — what a synset wipes off things and on what condition (BEHAVIOR's
+  ``particleRemover``, from ``generated_data/propagated_annots_params.json``).
 
 Nothing here reaches the network: the data is the installed package's.
 """
@@ -122,6 +124,34 @@ def knowledge() -> Knowledge | None:
     return Knowledge(synsets, root, _version(root))
 
 
+@lru_cache(maxsize=1)
+def _params() -> dict:
+    root = package_root()
+    path = root / "generated_data" / "propagated_annots_params.json" if root is not None else None
+    if path is None or not path.is_file():
+        return {}
+    import json
+
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
+def remover(synset: str) -> dict[str, tuple[tuple[str, str], ...]] | None:
+    """BEHAVIOR's ``particleRemover`` annotation of ``synset``: each substance synset it removes, with
+    the conditions (``(("saturated", "water.n.06"),)``: only while soaked with water; empty: always);
+    None when the synset removes nothing (or the package is not installed)."""
+    entry = _params().get(synset.lower())
+    raw = entry.get("particleRemover") if isinstance(entry, dict) else None
+    if not isinstance(raw, dict):
+        return None
+    conditions = raw.get("conditions", raw)  # the file keeps the conditions at the top level
+    out: dict[str, tuple[tuple[str, str], ...]] = {}
+    for sub, conds in conditions.items():
+        if isinstance(conds, list) and all(isinstance(c, list) and len(c) == 2 for c in conds):
+            out[str(sub).lower()] = tuple((str(c[0]), str(c[1]).lower()) for c in conds)
+    return out
+
+
 def activity_files(problems: str = "problem0.bddl") -> list[Path]:
     """Every activity's problem file of the installed package (``problem0.bddl`` of each, or ``*`` for
     all instances), sorted by activity; empty without the package."""
@@ -137,4 +167,4 @@ def lemma(synset: str) -> str:
     return head if sep else synset.lower()
 
 
-__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root"]
+__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root", "remover"]
