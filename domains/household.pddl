@@ -44,6 +44,7 @@
 ;; at a source), pour (some of what the held container holds into another), apply (the held
 ;; shaker, atomizer or container puts s on x).  They delete nothing but what they clean: pouring or
 ;; applying leaves some s where it came from.
+;; Cloth (foldable x) is folded and unfolded with an empty gripper (fold, unfold).
 ;; docs/household.md explains each choice; docs/departures.md lists what stays out.
 (define (domain household)
   (:requirements :strips :typing)
@@ -116,7 +117,9 @@
     (flows ?x - physical)
     (removes ?t - physical ?s - substance)
     (removes-soaked ?t - physical ?s - substance ?w - substance)
-    (absorbs ?t - physical))
+    (absorbs ?t - physical)
+    ;; cloth (BEHAVIOR's cloth ability) folds and unfolds
+    (foldable ?x - physical))
 
   (:action pick
     :parameters (?o - movable ?s - physical)
@@ -298,4 +301,15 @@
   (:action apply-poured
     :parameters (?h - movable ?x - physical ?s - substance)
     :precondition (and (holding ?h) (contains ?h ?s))
-    :effect (and (covered ?x ?s))))
+    :effect (and (covered ?x ?s)))
+
+  ;; cloth folds and unfolds where it lies (the gripper empty)
+  (:action fold
+    :parameters (?x - physical)
+    :precondition (and (handempty) (foldable ?x))
+    :effect (and (folded ?x) (not (unfolded ?x))))
+
+  (:action unfold
+    :parameters (?x - physical)
+    :precondition (and (handempty) (foldable ?x))
+    :effect (and (unfolded ?x) (not (folded ?x)))))

@@ -31,6 +31,7 @@ command                    what it does
 ``apply to X``             the held shaker, atomizer or container puts its substance
                            on X (``apply S to X``; also ``spray``, ``sprinkle``,
                            ``pour … on``)
+``fold X``, ``unfold X``   cloth, with an empty gripper
 =========================  ========================================================
 
 The held object is implied for place; ``place X on Y`` is also read, and X
@@ -66,9 +67,9 @@ ARITY = {"pick": 1, "place_on": 1, "place_inside": 1, "open": 1, "close": 1, "tu
 #: Verbs only some domains have (the household domain's ``place next to X``): not in VERBS, so
 #: the GSR-Bench action space (VERBS × ids) is unchanged; a domain without the action answers
 #: ``unknown_action``.
-EXTRA_VERBS = ("place_next_to", "clean", "soak", "fill", "pour", "apply")
+EXTRA_VERBS = ("place_next_to", "clean", "soak", "fill", "pour", "apply", "fold", "unfold")
 VERB_TEXT.update({"place_next_to": "place next to", "clean": "clean", "soak": "soak in", "fill": "fill from",
-                  "pour": "pour into", "apply": "apply to"})
+                  "pour": "pour into", "apply": "apply to", "fold": "fold", "unfold": "unfold"})
 ARITY.update({v: 1 for v in EXTRA_VERBS})
 #: The substance verbs: the written form with the substance named (``clean S off X``).
 SUBSTANCE_VERBS = {"clean": "clean {s} off {x}", "soak": "soak {s} in {x}", "fill": "fill {s} from {x}",
@@ -89,6 +90,8 @@ _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
         ("pour", rf"pour\s+{_SUB}(?:into|inside|in)\s+{_OBJ}"),
         ("apply", rf"(?:apply|spray|sprinkle|pour)\s+{_SUB}(?:to|onto|on)\s+{_OBJ}"),
         ("apply", rf"(?:spray|sprinkle)\s+{_OBJ}"),
+        ("fold", rf"fold\s+{_OBJ}"),
+        ("unfold", rf"unfold\s+{_OBJ}"),
         ("open", rf"open\s+{_OBJ}"),
         ("close", rf"close\s+{_OBJ}"),
         ("turn_on", rf"(?:turn|switch)\s+on\s+{_OBJ}"),
@@ -99,7 +102,7 @@ _LOOSE: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
     (verb, re.compile(p.pattern.replace(r"(?P<obj>\S+)", r"(?P<obj>\S+(?:\s+\S+)+)"), re.IGNORECASE))
     for verb, p in _PATTERNS if verb != "end")
 _VERB_WORDS = re.compile(r"^(?:pick|grasp|grab|place|put|open|close|turn|switch|end|task|done|move|push|pull|"
-                         r"pour|wipe|clean|scrub|soak|fill|apply|spray|sprinkle|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
+                         r"pour|wipe|clean|scrub|soak|fill|apply|spray|sprinkle|fold|unfold|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
 _MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:[ \t]*", re.IGNORECASE)
 # no \s* around the separators: a long run of spaces would make the split quadratic (pieces are stripped)
 _SPLIT = re.compile(r"\n|;|,|\band then\b|\bthen\b|\band\b", re.IGNORECASE)
@@ -110,7 +113,8 @@ _STRUCT_NAMES = {v.replace("_", ""): v for v in VERBS} | {"placeon": "place_on",
                                                            "placebeside": "place_next_to", "clean": "clean",
                                                            "soak": "soak", "soakin": "soak", "fill": "fill",
                                                            "fillfrom": "fill", "pour": "pour", "pourinto": "pour",
-                                                           "apply": "apply", "applyto": "apply"}
+                                                           "apply": "apply", "applyto": "apply", "fold": "fold",
+                                                           "unfold": "unfold"}
 
 
 class ParseStatus(str, enum.Enum):

@@ -376,7 +376,7 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
 _STATIC_ADDS = frozenset({"zero", "succ", "positive", "room-for", "inner-within", "support", "container", "openable",
                           "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
                           "fits", "bears", "anchored", "beneath", "insource", "flows", "removes", "removes-soaked",
-                          "absorbs"})
+                          "absorbs", "foldable"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
                           "clear", "opened", "closed", "turned-on", "turned-off"})
 
@@ -736,7 +736,8 @@ def _substance_facts(b: _Build) -> None:
     """Substances (household): each substance edge as its atom, its target a substance node; a source
     with no switch flows; and each tool's knowledge (BEHAVIOR's particleRemover, read by the importer
     into its node's attributes): ``removes`` (substance ids it wipes off), ``removes_when`` (substance
-    id -> the substance ids it must be soaked with, any one), ``absorbs`` (it can be soaked)."""
+    id -> the substance ids it must be soaked with, any one), ``absorbs`` (it can be soaked); and cloth
+    (``foldable``: the attribute, or a folded or unfolded state)."""
     graph, domain, ids, cats, static, fluent = b.graph, b.domain, b.ids, b.cats, b.static, b.fluent
 
     def substance(sid: object, where: str) -> str:
@@ -760,8 +761,11 @@ def _substance_facts(b: _Build) -> None:
                 static.append(("flows", x))
         else:
             fluent.append((pred, x, s))
+    foldable = "foldable" in domain.predicates
     for n in graph.nodes:
         a = n.attributes
+        if foldable and (a.get("foldable") is True or "folded" in n.states or "unfolded" in n.states):
+            static.append(("foldable", ids[n.id]))  # cloth: a node that says so, or one folded or unfolded
         if not a or not ("removes" in a or "removes_when" in a or "absorbs" in a):
             continue
         where, x = f"node '{n.id}': attributes", ids[n.id]
@@ -805,7 +809,7 @@ def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
     if "anchored" in domain.predicates:
         possible |= {"anchored", "beneath"}
     if "covered" in domain.predicates:
-        possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs"}
+        possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs", "foldable"}
     if possible <= sp and not (_FLUENT_ADDS & sp):
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
         # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);

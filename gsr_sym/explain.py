@@ -41,7 +41,8 @@ _AFFORDANCE_SENTENCES = {"support": "nothing can be placed on top of it",
                          "container": "nothing can be placed inside it",
                          "packable": "it does not fit inside a container",
                          "openable": "it cannot be opened or closed",
-                         "switchable": "it cannot be turned on or off"}
+                         "switchable": "it cannot be turned on or off",
+                         "foldable": "it is no cloth: it cannot be folded or unfolded"}
 
 
 def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str, str],

@@ -599,6 +599,9 @@ class Verifier:
         if isinstance(cmd, Command) and cmd.verb == "place_next_to" and "place-next-to" not in self._schemas:
             return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
                     "'place next to'; use place on", str(cmd), None)
+        if isinstance(cmd, Command) and cmd.verb in ("fold", "unfold") and cmd.verb not in self._schemas:
+            return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
+                    f"'{cmd.verb}'", str(cmd), None)
         if isinstance(cmd, Command) and cmd.verb in SUBSTANCE_VERBS and \
                 _SUBSTANCE_SCHEMAS[cmd.verb][0][0] not in self._schemas:
             return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "

@@ -712,8 +712,14 @@ def _tools(b: _Build) -> None:
     """What each thing wipes off (BEHAVIOR's ``particleRemover``, read from the ``bddl`` package): node
     attributes ``removes`` (the scene's substances it always removes), ``removes_when`` (substance ->
     the substances it must be soaked with, any one) and ``absorbs`` (a remover can be soaked)."""
-    from gsr_sym.bddl.knowledge import remover
+    from gsr_sym.bddl.knowledge import knowledge, remover
 
+    kb = knowledge()
+    if kb is not None and "foldable" in b.table.bundle.domain.predicates:
+        for nid in b.nodes:  # cloth folds (BEHAVIOR's cloth ability)
+            syn = kb.get(str(b.nodes[nid]["attributes"].get("bddl", "")))
+            if syn is not None and "cloth" in syn.abilities:
+                b.nodes[nid]["attributes"]["foldable"] = True
     by_synset: dict[str, list[str]] = {}
     for nid, cat in b.cats.items():
         if cat == "substance":
