@@ -142,6 +142,26 @@ def test_grammar_decoding_emits_one_command_over_the_scene_ids(tiny):
     assert '"a_1" | "b"' in g and '"END"' in g
 
 
+def test_grammar_decoding_in_the_grounded_reply_form(tiny):
+    """Under the grounded template the grammar keeps the reply's form (a quoted line, then the
+    command): it constrains the command's syntax and ids, not what the quote says."""
+    import xgrammar as xgr
+    from gsr_sym.bench.runner import run_episode
+    from gsr_sym.prompt import load_template
+
+    t = load_template("grounded")
+    g = grammar(["a_1", "b"], t.answer, t.answer_end)
+    assert xgr.Grammar.from_ebnf(g) is not None and '"Action: END"' in g and '"\\nAction: "' in g
+    ep = run_episode("sod-easy-00", 0, 0.0, f"hf:{tiny}?mode=grammar&template=grounded&max_new_tokens=160", max_steps=2)
+    ids = set(bench.make("sod-easy-00").reset(seed=0)[0]["objects"])
+    for r in ep.reports:
+        head, sep, action = r["text"].rpartition("\nAction: ")
+        assert (sep and head and "\n" not in head) or r["text"] == "Action: END", r["text"]
+        assert parse_reply(r["text"], ids).status is ParseStatus.OK, r["text"]
+    with pytest.raises(ValueError, match="line"):
+        grammar(["a"], "Action: {action} because {line}")
+
+
 def test_rank_decoding_takes_only_executable_actions(tiny):
     from gsr_sym.bench.runner import run_episode
 

@@ -90,9 +90,11 @@ def grammar(ids: Sequence[str], answer: str = "{action}", answer_end: str = "Act
     """The action grammar over ``ids`` in EBNF (GBNF, as xgrammar reads it): one command, or END.
 
     For a template whose reply quotes a scene line before the action (``answer`` with ``{line}``,
-    e.g. the grounded ``{line}\nAction: {action}``), the quote is any one line of text (at most 200
+    e.g. the grounded ``{line}\nAction: {action}``), the quote is any one line of text (at most 80
     characters, no newline) and the command after it comes from the grammar: the grammar
-    constrains the syntax and the scene's ids only, never what the quote says."""
+    constrains the syntax and the scene's ids only, never what the quote says (80 characters is twice
+    the longest line of the 180 GSR-Bench scenes).  A model that writes past ``max_new_tokens`` gives an
+    unfinished reply, which the verifier refuses as unreadable."""
     alts = " | ".join(json.dumps(i) for i in sorted(set(ids)))
     body = ("verb ::= \"pick\" | \"place on\" | \"place inside\" | \"open\" | \"close\" | \"turn on\" | \"turn off\"\n"
             f"obj ::= {alts}\n")
@@ -104,4 +106,4 @@ def grammar(ids: Sequence[str], answer: str = "{action}", answer_end: str = "Act
     mid, post = rest.split("{action}", 1)
     lit = [json.dumps(x) for x in (pre, mid, post)]
     return (f"root ::= {lit[0]} line {lit[1]} verb \" \" obj {lit[2]} | {json.dumps(answer_end)}\n"
-            "line ::= [^\\n]{1,200}\n" + body)
+            "line ::= [^\\n]{1,80}\n" + body)
