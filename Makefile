@@ -35,8 +35,14 @@ bench: $(VENV)/.test
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build dist
 
-# The learned-reasoning experiment (docs/training.md): data -> SFT -> GRPO -> GSR-Bench table, resumable
-# (rerun to continue), one torch thread per process, ~62 min on 2 cores; writes results/experiment/table.md.
-.PHONY: experiment
+# The learned-reasoning experiment (docs/training.md): data -> SFT -> GRPO -> every row on the frozen 180
+# (the model alone, the model with the verifier, the model-free floors), the second test set and the dev set
+# -> results/experiment/table.md with the commit, each stage's time and the checkpoints' hashes.
+# Resumable (rerun to continue), one torch thread per process, ~80 min on 2 cores.
+.PHONY: experiment experiment-smollm2
 experiment: $(VENV)/.test
 	HF_HUB_OFFLINE=1 GSR_SYM_TORCH_THREADS=1 nice $(PY) -m gsr_sym.train.experiment --out results/experiment
+
+# SmolLM2-135M zero-shot rows on all 180 tasks with the same budget (3-15 s a step here: hours), added to the table
+experiment-smollm2: $(VENV)/.test
+	HF_HUB_OFFLINE=1 GSR_SYM_TORCH_THREADS=1 nice $(PY) -m gsr_sym.train.experiment --out results/experiment --smollm2

@@ -148,3 +148,15 @@ def test_every_row_runs_on_a_whole_set_with_the_bench_budget():
     assert sampled and all(r.trials >= 3 for r in sampled)
     assert not any("max_steps" in r.policy for r in rows)
     assert experiment.TASKS_PER_CELL is None and len(experiment._tasks("frozen")) == 180
+
+
+def test_decision_level_evaluation_scores_the_planners_states():
+    from gsr_sym.train.decisions import decisions, table
+
+    ids = ["sod-easy-100"]
+    best = decisions("lookahead:2", ids)
+    assert best and best[-1].best == "END" and all(d.valid and d.useful for d in best)
+    rand = decisions("random-rank", ids)
+    assert [d.step for d in rand] == [d.step for d in best] and all(d.valid for d in rand)
+    assert not all(d.useful for d in rand)  # a random executable pick is often useless
+    assert table(best).splitlines()[2].startswith(f"| sod-easy | {len(best)} | 1.00 | 1.00 |")
