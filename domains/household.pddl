@@ -45,6 +45,14 @@
 ;; shaker, atomizer or container puts s on x).  They delete nothing but what they clean: pouring or
 ;; applying leaves some s where it came from.
 ;; Cloth (foldable x) is folded and unfolded with an empty gripper (fold, unfold).
+;; Heat and cold: cook x (cookable) makes it cooked and hot and no longer frozen where a heat
+;; source that is on heats it: on a stove-like source (heats-on h: on it, or in or on a vessel on
+;; it), inside a toaster-like one (heats-in h) or inside a closed oven-like one (heats-shut h),
+;; directly or in or on a vessel inside; freeze x (freezable) makes it frozen and no longer hot
+;; inside a cold source (cools-in c), closed where it must be (cools-shut c: a fridge).
+;; Fixing: attach the held attachable x to an attachable y (a wreath on a nail), drape the held
+;; drapeable x over y, overlay the held cloth x on y (a sheet on a bed); x is then on nothing, held
+;; by y, and detach takes an attached x back into the empty gripper.
 ;; docs/household.md explains each choice; docs/departures.md lists what stays out.
 (define (domain household)
   (:requirements :strips :typing)
@@ -119,7 +127,24 @@
     (removes-soaked ?t - physical ?s - substance ?w - substance)
     (absorbs ?t - physical)
     ;; cloth (BEHAVIOR's cloth ability) folds and unfolds
-    (foldable ?x - physical))
+    (foldable ?x - physical)
+    ;; heat and cold (BEHAVIOR's heatSource / coldSource, cookable, freezable), below
+    (cooked ?x - physical)
+    (hot ?x - physical)
+    (frozen ?x - physical)
+    (cookable ?x - physical)
+    (freezable ?x - physical)
+    (heats-on ?h - physical)
+    (heats-in ?h - physical)
+    (heats-shut ?h - physical)
+    (cools-in ?c - physical)
+    (cools-shut ?c - physical)
+    ;; what hangs on, is draped over or overlaid on what (BEHAVIOR's attachable, drapeable, cloth)
+    (attached ?x - physical ?y - physical)
+    (draped ?x - physical ?y - physical)
+    (overlaid ?x - physical ?y - physical)
+    (attachable ?x - physical)
+    (drapeable ?x - physical))
 
   (:action pick
     :parameters (?o - movable ?s - physical)
@@ -285,10 +310,10 @@
     :precondition (and (holding ?c) (container ?c) (opened ?c) (insource ?x ?s) (turned-on ?x))
     :effect (and (filled ?c ?s) (contains ?c ?s)))
 
-  ;; some of what the held container holds into an open container
+  ;; some of what the held open container holds into an open container
   (:action pour
     :parameters (?c - movable ?x - physical ?s - substance)
-    :precondition (and (holding ?c) (contains ?c ?s) (container ?x) (opened ?x))
+    :precondition (and (holding ?c) (contains ?c ?s) (opened ?c) (container ?x) (opened ?x))
     :effect (and (contains ?x ?s)))
 
   ;; the held shaker or atomizer (a source of s: BEHAVIOR's particleApplier), or a container of s,
@@ -300,7 +325,7 @@
 
   (:action apply-poured
     :parameters (?h - movable ?x - physical ?s - substance)
-    :precondition (and (holding ?h) (contains ?h ?s))
+    :precondition (and (holding ?h) (contains ?h ?s) (opened ?h))
     :effect (and (covered ?x ?s)))
 
   ;; cloth folds and unfolds where it lies (the gripper empty)
@@ -312,4 +337,102 @@
   (:action unfold
     :parameters (?x - physical)
     :precondition (and (handempty) (foldable ?x))
-    :effect (and (unfolded ?x) (not (folded ?x)))))
+    :effect (and (unfolded ?x) (not (folded ?x))))
+  ;; heat: on a stove-like source, directly or in or on a vessel on it
+  (:action cook-on
+    :parameters (?x - movable ?h - physical)
+    :precondition (and (handempty) (cookable ?x) (ontop ?x ?h) (heats-on ?h) (turned-on ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-in-vessel-on
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (cookable ?x) (inside ?x ?v) (ontop ?v ?h) (heats-on ?h) (turned-on ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-on-vessel-on
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (cookable ?x) (ontop ?x ?v) (ontop ?v ?h) (heats-on ?h) (turned-on ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  ;; heat: inside a toaster-like source, or a closed oven-like one, directly or in or on a vessel inside
+  (:action cook-in
+    :parameters (?x - movable ?h - physical)
+    :precondition (and (handempty) (cookable ?x) (inside ?x ?h) (heats-in ?h) (turned-on ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-in-in-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (cookable ?x) (inside ?x ?v) (inside ?v ?h) (heats-in ?h) (turned-on ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-in-on-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (cookable ?x) (ontop ?x ?v) (inside ?v ?h) (heats-in ?h) (turned-on ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-shut
+    :parameters (?x - movable ?h - physical)
+    :precondition (and (handempty) (cookable ?x) (inside ?x ?h) (heats-shut ?h) (turned-on ?h) (closed ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-shut-in-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (cookable ?x) (inside ?x ?v) (inside ?v ?h) (heats-shut ?h) (turned-on ?h) (closed ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  (:action cook-shut-on-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (cookable ?x) (ontop ?x ?v) (inside ?v ?h) (heats-shut ?h) (turned-on ?h) (closed ?h))
+    :effect (and (cooked ?x) (hot ?x) (not (frozen ?x))))
+
+  ;; cold: inside a cold source (closed where it must be), directly or in or on a vessel inside
+  (:action freeze-in
+    :parameters (?x - movable ?h - physical)
+    :precondition (and (handempty) (freezable ?x) (inside ?x ?h) (cools-in ?h))
+    :effect (and (frozen ?x) (not (hot ?x))))
+
+  (:action freeze-in-in-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (freezable ?x) (inside ?x ?v) (inside ?v ?h) (cools-in ?h))
+    :effect (and (frozen ?x) (not (hot ?x))))
+
+  (:action freeze-in-on-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (freezable ?x) (ontop ?x ?v) (inside ?v ?h) (cools-in ?h))
+    :effect (and (frozen ?x) (not (hot ?x))))
+
+  (:action freeze-shut
+    :parameters (?x - movable ?h - physical)
+    :precondition (and (handempty) (freezable ?x) (inside ?x ?h) (cools-shut ?h) (closed ?h))
+    :effect (and (frozen ?x) (not (hot ?x))))
+
+  (:action freeze-shut-in-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (freezable ?x) (inside ?x ?v) (inside ?v ?h) (cools-shut ?h) (closed ?h))
+    :effect (and (frozen ?x) (not (hot ?x))))
+
+  (:action freeze-shut-on-vessel
+    :parameters (?x - movable ?h - physical ?v - movable)
+    :precondition (and (handempty) (freezable ?x) (ontop ?x ?v) (inside ?v ?h) (cools-shut ?h) (closed ?h))
+    :effect (and (frozen ?x) (not (hot ?x))))
+
+  ;; fixing: x leaves the gripper for y and stands on nothing (y holds it); detach takes it back
+  (:action attach
+    :parameters (?x - movable ?y - physical)
+    :precondition (and (holding ?x) (attachable ?x) (attachable ?y))
+    :effect (and (attached ?x ?y) (clear ?x) (handempty) (not (holding ?x))))
+
+  (:action detach
+    :parameters (?x - movable ?y - physical)
+    :precondition (and (handempty) (attached ?x ?y))
+    :effect (and (holding ?x) (not (attached ?x ?y)) (not (clear ?x)) (not (handempty))))
+
+  (:action drape
+    :parameters (?x - movable ?y - physical)
+    :precondition (and (holding ?x) (drapeable ?x))
+    :effect (and (draped ?x ?y) (clear ?x) (handempty) (not (holding ?x))))
+
+  (:action overlay
+    :parameters (?x - movable ?y - physical)
+    :precondition (and (holding ?x) (foldable ?x))
+    :effect (and (overlaid ?x ?y) (clear ?x) (handempty) (not (holding ?x)))))

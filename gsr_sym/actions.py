@@ -32,6 +32,13 @@ command                    what it does
                            on X (``apply S to X``; also ``spray``, ``sprinkle``,
                            ``pour … on``)
 ``fold X``, ``unfold X``   cloth, with an empty gripper
+``cook X``                 X is cooked and hot where a heat source that is on heats
+                           it (on a stove, in a closed oven, in or on a pan there)
+``freeze X``               X is frozen inside a cold source (a closed fridge)
+``attach to Y``            the held X hangs on Y (``attach X to Y``); ``detach X``
+                           takes it back into the empty gripper
+``drape over Y``           the held cloth is draped over Y (``drape X over Y``)
+``overlay on Y``           the held cloth is spread on Y (``overlay X on Y``)
 =========================  ========================================================
 
 The held object is implied for place; ``place X on Y`` is also read, and X
@@ -67,9 +74,12 @@ ARITY = {"pick": 1, "place_on": 1, "place_inside": 1, "open": 1, "close": 1, "tu
 #: Verbs only some domains have (the household domain's ``place next to X``): not in VERBS, so
 #: the GSR-Bench action space (VERBS × ids) is unchanged; a domain without the action answers
 #: ``unknown_action``.
-EXTRA_VERBS = ("place_next_to", "clean", "soak", "fill", "pour", "apply", "fold", "unfold")
+EXTRA_VERBS = ("place_next_to", "clean", "soak", "fill", "pour", "apply", "fold", "unfold", "cook", "freeze", "attach",
+               "detach", "drape", "overlay")
 VERB_TEXT.update({"place_next_to": "place next to", "clean": "clean", "soak": "soak in", "fill": "fill from",
-                  "pour": "pour into", "apply": "apply to", "fold": "fold", "unfold": "unfold"})
+                  "pour": "pour into", "apply": "apply to", "fold": "fold", "unfold": "unfold", "cook": "cook",
+                  "freeze": "freeze", "attach": "attach to", "detach": "detach", "drape": "drape over",
+                  "overlay": "overlay on"})
 ARITY.update({v: 1 for v in EXTRA_VERBS})
 #: The substance verbs: the written form with the substance named (``clean S off X``).
 SUBSTANCE_VERBS = {"clean": "clean {s} off {x}", "soak": "soak {s} in {x}", "fill": "fill {s} from {x}",
@@ -90,6 +100,12 @@ _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
         ("pour", rf"pour\s+{_SUB}(?:into|inside|in)\s+{_OBJ}"),
         ("apply", rf"(?:apply|spray|sprinkle|pour)\s+{_SUB}(?:to|onto|on)\s+{_OBJ}"),
         ("apply", rf"(?:spray|sprinkle)\s+{_OBJ}"),
+        ("attach", rf"(?:attach|hang)\s+(?:(?P<held>\S+)\s+)?(?:to|on|onto)\s+{_OBJ}"),
+        ("detach", rf"(?:detach|unhang|unhook)\s+{_OBJ}"),
+        ("drape", rf"drape\s+(?:(?P<held>\S+)\s+)?(?:over|on|onto)\s+{_OBJ}"),
+        ("overlay", rf"(?:overlay|spread)\s+(?:(?P<held>\S+)\s+)?(?:on|onto|over)\s+{_OBJ}"),
+        ("cook", rf"cook\s+{_OBJ}"),
+        ("freeze", rf"freeze\s+{_OBJ}"),
         ("fold", rf"fold\s+{_OBJ}"),
         ("unfold", rf"unfold\s+{_OBJ}"),
         ("open", rf"open\s+{_OBJ}"),
@@ -102,7 +118,7 @@ _LOOSE: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
     (verb, re.compile(p.pattern.replace(r"(?P<obj>\S+)", r"(?P<obj>\S+(?:\s+\S+)+)"), re.IGNORECASE))
     for verb, p in _PATTERNS if verb != "end")
 _VERB_WORDS = re.compile(r"^(?:pick|grasp|grab|place|put|open|close|turn|switch|end|task|done|move|push|pull|"
-                         r"pour|wipe|clean|scrub|soak|fill|apply|spray|sprinkle|fold|unfold|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
+                         r"pour|wipe|clean|scrub|soak|fill|apply|spray|sprinkle|fold|unfold|cook|freeze|attach|hang|detach|drape|overlay|press|stack|lift|drop|release|insert|remove|take)\b", re.IGNORECASE)
 _MARKER = re.compile(r"\b(?:next\s+action|final\s+action|action|answer)[ \t*_]*:[ \t]*", re.IGNORECASE)
 # no \s* around the separators: a long run of spaces would make the split quadratic (pieces are stripped)
 _SPLIT = re.compile(r"\n|;|,|\band then\b|\bthen\b|\band\b", re.IGNORECASE)
@@ -114,7 +130,9 @@ _STRUCT_NAMES = {v.replace("_", ""): v for v in VERBS} | {"placeon": "place_on",
                                                            "soak": "soak", "soakin": "soak", "fill": "fill",
                                                            "fillfrom": "fill", "pour": "pour", "pourinto": "pour",
                                                            "apply": "apply", "applyto": "apply", "fold": "fold",
-                                                           "unfold": "unfold"}
+                                                           "unfold": "unfold", "cook": "cook", "freeze": "freeze",
+                                                           "attach": "attach", "attachto": "attach", "detach": "detach",
+                                                           "drape": "drape", "overlay": "overlay"}
 
 
 class ParseStatus(str, enum.Enum):
@@ -142,9 +160,11 @@ class Command:
             return "END"
         if self.substance is not None:
             return SUBSTANCE_VERBS[self.verb].format(s=self.substance, x=" ".join(self.args))
-        if self.held is not None:  # place X on Y / place X inside Y
-            word = {"place_on": "on", "place_inside": "inside", "place_next_to": "next to"}[self.verb]
-            return f"place {self.held} {word} {' '.join(self.args)}"
+        if self.held is not None:  # place X on Y / place X inside Y / attach X to Y …
+            verb, word = {"place_on": ("place", "on"), "place_inside": ("place", "inside"),
+                          "place_next_to": ("place", "next to"), "attach": ("attach", "to"),
+                          "drape": ("drape", "over"), "overlay": ("overlay", "on")}[self.verb]
+            return f"{verb} {self.held} {word} {' '.join(self.args)}"
         return f"{VERB_TEXT[self.verb]} {' '.join(self.args)}"
 
     def to_dict(self) -> dict[str, Any]:

@@ -55,14 +55,17 @@ _KEYWORDS = frozenset({"and", "or", "not", "imply", "forall", "exists", "when", 
                        "hold-during", "hold-after", "derived", "constraints"})
 #: SG state word -> PDDL predicate, for the states the domain tracks as fluents.
 STATE_PREDICATES = {"open": "opened", "closed": "closed", "on": "turned-on", "off": "turned-off",
-                    "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded"}
+                    "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded",
+                    # household (BEHAVIOR's cooked, hot, frozen; raw, unheated and thawed are their absence)
+                    "cooked": "cooked", "hot": "hot", "frozen": "frozen"}
 PREDICATE_STATES = {v: k for k, v in STATE_PREDICATES.items()}
 SG_RELATIONS = ("ontop", "inside")
 #: Substance relations of the scene graph -> PDDL predicates (household; ``holds`` is BEHAVIOR's contains).
 SUBSTANCE_PREDICATES = {"covered": "covered", "filled": "filled", "holds": "contains", "saturated": "saturated",
                         "insource": "insource"}
 #: PDDL predicate -> scene-graph relation, for the fluent ones (what ΔSG and to_graph show as edges).
-PREDICATE_RELATIONS = {v: k for k, v in SUBSTANCE_PREDICATES.items() if k != "insource"}
+PREDICATE_RELATIONS = {v: k for k, v in SUBSTANCE_PREDICATES.items() if k != "insource"} | {
+    "attached": "attached", "draped": "draped", "overlaid": "overlaid"}  # household: what is fixed to what
 #: Where an anchored region lies relative to its anchor (node attribute ``side``, household domain).
 REGION_SIDES = ("left_of", "right_of", "in_front_of", "behind", "next_to", "under")
 #: Goal relations that are read through regions (domains with the ``anchored`` predicate).
@@ -376,7 +379,8 @@ def _pddl_names(graph: SceneGraph, domain: Domain, colors: Iterable[str]
 _STATIC_ADDS = frozenset({"zero", "succ", "positive", "room-for", "inner-within", "support", "container", "openable",
                           "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
                           "fits", "bears", "anchored", "beneath", "insource", "flows", "removes", "removes-soaked",
-                          "absorbs", "foldable"})
+                          "absorbs", "foldable", "cookable", "freezable", "heats-on", "heats-in", "heats-shut",
+                          "cools-in", "cools-shut", "attachable", "drapeable"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
                           "clear", "opened", "closed", "turned-on", "turned-off"})
 
@@ -747,25 +751,39 @@ def _substance_facts(b: _Build) -> None:
             raise CompileError(f"{sid} is {a_noun(cats[sid].name)}, not a substance", where=where)
         return ids[sid]
 
+    fixing = "attached" in domain.predicates
     for e in graph.edges:
         pred = SUBSTANCE_PREDICATES.get(e.relation)
         if pred is None:
+            if fixing and e.relation in ("attached", "draped", "overlaid"):
+                if not cats[e.source].movable:
+                    raise CompileError(f"{e.source} is {a_noun(cats[e.source].name)}, which cannot be moved: only "
+                                       f"what can be is {e.relation}", where=f"edge '{e}'")
+                fluent.append((e.relation, ids[e.source], ids[e.target]))
             continue
         s = substance(e.target, f"edge '{e}'")
         x = ids[e.source]
         if domain.is_subtype(cats[e.source].type, "substance"):
             raise CompileError(f"{e.source} is a substance; only things are {e.relation}", where=f"edge '{e}'")
+        if pred in ("filled", "contains") and not cats[e.source].container:
+            raise CompileError(f"{e.source} is {a_noun(cats[e.source].name)}, which cannot hold things inside",
+                               where=f"edge '{e}'")
         if pred == "insource":
             static.append((pred, x, s))
             if not cats[e.source].switchable:
                 static.append(("flows", x))
         else:
             fluent.append((pred, x, s))
-    foldable = "foldable" in domain.predicates
+    foldable, heat = "foldable" in domain.predicates, "cookable" in domain.predicates
     for n in graph.nodes:
         a = n.attributes
         if foldable and (a.get("foldable") is True or "folded" in n.states or "unfolded" in n.states):
             static.append(("foldable", ids[n.id]))  # cloth: a node that says so, or one folded or unfolded
+        if heat:
+            _heat_facts(n, ids[n.id], cats[n.id], static, fluent)
+        for flag in ("attachable", "drapeable"):
+            if a.get(flag) is True and flag in domain.predicates:
+                static.append((flag, ids[n.id]))
         if not a or not ("removes" in a or "removes_when" in a or "absorbs" in a):
             continue
         where, x = f"node '{n.id}': attributes", ids[n.id]
@@ -786,6 +804,40 @@ def _substance_facts(b: _Build) -> None:
             static.append(("absorbs", x))
         elif "absorbs" in a and a["absorbs"] is not False:
             raise CompileError("'absorbs' is true or false", where=f"{where}.absorbs")
+
+
+#: a heat or cold source's attribute value -> its static predicate (household)
+HEAT_SOURCES = {"on": "heats-on", "inside": "heats-in", "shut": "heats-shut"}
+COLD_SOURCES = {"inside": "cools-in", "shut": "cools-shut"}
+
+
+def _heat_facts(n, x: str, cat: Category, static: list[Atom], fluent: list[Atom]) -> None:
+    """Heat and cold (household): ``cookable`` / ``freezable`` attributes, a ``heat_source`` (``on``: it
+    heats what is on it, ``inside``, ``shut``: inside while closed) or ``cold_source`` (``inside``,
+    ``shut``), and the states cooked, hot, frozen."""
+    a, where = n.attributes, f"node '{n.id}': attributes"
+    for flag in ("cookable", "freezable"):
+        if a.get(flag) is True:
+            static.append((flag, x))
+        elif flag in a and a[flag] is not False:
+            raise CompileError(f"'{flag}' is true or false", where=f"{where}.{flag}")
+    for key, table in (("heat_source", HEAT_SOURCES), ("cold_source", COLD_SOURCES)):
+        kind = a.get(key)
+        if kind is None:
+            continue
+        if kind not in table:
+            raise CompileError(f"'{key}' is one of {', '.join(table)}", where=f"{where}.{key}")
+        if key == "heat_source" and not cat.switchable:
+            raise CompileError(f"{n.id} is {a_noun(cat.name)}, which cannot be turned on: it heats nothing",
+                               where=f"{where}.{key}")
+        if kind == "shut" and not cat.openable:
+            raise CompileError(f"{n.id} is {a_noun(cat.name)}, which does not close", where=f"{where}.{key}")
+        if kind != "on" and not cat.container:
+            raise CompileError(f"{n.id} is {a_noun(cat.name)}, which holds nothing inside", where=f"{where}.{key}")
+        static.append((table[kind], x))
+    for word in ("cooked", "hot", "frozen"):
+        if word in n.states:
+            fluent.append((word, x))
 
 
 def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
@@ -809,7 +861,8 @@ def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
     if "anchored" in domain.predicates:
         possible |= {"anchored", "beneath"}
     if "covered" in domain.predicates:
-        possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs", "foldable"}
+        possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs", "foldable", "cookable", "freezable",
+                     "heats-on", "heats-in", "heats-shut", "cools-in", "cools-shut", "attachable", "drapeable"}
     if possible <= sp and not (_FLUENT_ADDS & sp):
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
         # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);

@@ -42,7 +42,13 @@ _AFFORDANCE_SENTENCES = {"support": "nothing can be placed on top of it",
                          "packable": "it does not fit inside a container",
                          "openable": "it cannot be opened or closed",
                          "switchable": "it cannot be turned on or off",
-                         "foldable": "it is no cloth: it cannot be folded or unfolded"}
+                         "foldable": "it is no cloth: it cannot be folded or unfolded",
+                         "cookable": "it cannot be cooked", "freezable": "it cannot be frozen",
+                         "heats-on": "it heats nothing on it", "heats-in": "it heats nothing inside it",
+                         "heats-shut": "it heats nothing inside it", "cools-in": "it cools nothing inside it",
+                         "cools-shut": "it cools nothing inside it",
+                         "attachable": "nothing attaches to it, and it attaches to nothing",
+                         "drapeable": "it cannot be draped over things"}
 
 
 def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str, str],
@@ -108,6 +114,10 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         if args[1].startswith("?"):
             return f"{w(x)} is not standing on anything; place next to needs it on a support"
         return f"{w(x)} is not on {w(args[1])}; place next to puts things on the support of {w(x)}"
+    if p in ("ontop", "inside") and verb in ("cook", "freeze") and len(args) == 2:
+        where = "on" if p == "ontop" else "inside"
+        return (f"{w(x)} is not {where} {w(args[1])}; {verb} needs it on or in a "
+                f"{'heat' if verb == 'cook' else 'cold'} source (or in or on a vessel there)")
     if p == "ontop" and args[1] == "?s":
         if _held(state) == x:
             return f"{w(x)} is already in the gripper"
@@ -124,6 +134,8 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
         return f"{w(x)} is {a_noun(types.get(x, '?'))}; {_AFFORDANCE_SENTENCES[p]}"
     if p == "guard":
         return f"{w(x)} does not block {w(args[1])}"
+    if p in ("attached", "draped", "overlaid"):
+        return f"{w(x)} is not {p} to {w(args[1])}" if p == "attached" else f"{w(x)} is not {p} on {w(args[1])}"
     if p in _SUBSTANCE_SENTENCES:  # household: substances (BEHAVIOR's particle systems)
         s_ = w(args[-1]) if not args[-1].startswith("?") else "that substance"
         text = _SUBSTANCE_SENTENCES[p].format(x=w(x), s=s_, verb=verb, kind=a_noun(types.get(x, "?")),
@@ -136,7 +148,8 @@ def explain(atom: Atom, state: Iterable[Atom], verb: str, *, names: Mapping[str,
 
 
 #: what each substance verb needs in the gripper (household)
-_HELD_FOR = {"clean": "a cleaning tool", "soak in": "a tool to soak", "fill from": "an open container",
+_HELD_FOR = {"attach to": "the thing to attach", "drape over": "the cloth to drape",
+             "overlay on": "the cloth to overlay", "clean": "a cleaning tool", "soak in": "a tool to soak", "fill from": "an open container",
              "pour into": "a container of something", "apply to": "a shaker, an atomizer or a container of something"}
 #: substance preconditions (household): fluent ones say what the state lacks, static ones what the thing is
 _SUBSTANCE_SENTENCES = {

@@ -229,8 +229,12 @@ def to_command(problem: Problem, action: str) -> str:
         return f"{name.replace('-', ' ')} {ids[0]}"
     if name in ("place-next-to", "place-next-to-counted") and "place_next_to" in _verb_text():  # once the action language reads it
         return f"place next to {ids[1]}"
-    if name in ("fold", "unfold"):
+    if name in ("fold", "unfold", "detach"):
         return f"{name} {ids[0]}"
+    if name in ("attach", "drape", "overlay"):
+        return f"{name} {ids[0]} {dict(attach='to', drape='over', overlay='on')[name]} {ids[1]}"
+    if name.startswith(("cook-", "freeze-")):  # household: every schema of cook X (freeze X) has X first
+        return f"{name.split('-')[0]} {ids[0]}"
     if name in ("clean", "clean-soaked"):  # household substance skills: the substance named, as planned
         return f"clean {ids[2]} off {ids[0]}"
     written = _SUBSTANCE_COMMANDS.get(name)

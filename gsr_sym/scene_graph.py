@@ -28,11 +28,16 @@ from gsr_sym.errors import SceneGraphError, shown
 #: ``X insource S`` (X gives S: a sink water, a salt shaker salt).  S is a substance node; none of
 #: them locates anything, and a substance may be in any number of them.
 SUBSTANCE_RELATIONS = ("covered", "filled", "holds", "saturated", "insource")
+#: What hangs on, is draped over or overlaid on what (household, BEHAVIOR's attached, draped, overlaid):
+#: ``X attached Y`` (a wreath on a nail), ``X draped Y`` (a cloth over a chair), ``X overlaid Y`` (a sheet
+#: on a bed).  They locate nothing either: X stays where it is fixed until it is detached.
+FIXING_RELATIONS = ("attached", "draped", "overlaid")
 #: Relations a scene graph may use; under and contains are stored as their inverses.
-RELATIONS = ("ontop", "inside", "beside", "under", "contains", *SUBSTANCE_RELATIONS)
+RELATIONS = ("ontop", "inside", "beside", "under", "contains", *SUBSTANCE_RELATIONS, *FIXING_RELATIONS)
 INVERSE = {"under": "ontop", "contains": "inside"}
 #: Object states, in complementary pairs.
-STATE_PAIRS = (("open", "closed"), ("on", "off"), ("empty", "full"), ("folded", "unfolded"))
+STATE_PAIRS = (("open", "closed"), ("on", "off"), ("empty", "full"), ("folded", "unfolded"), ("cooked", "raw"),
+               ("hot", "unheated"), ("frozen", "thawed"))
 STATES = frozenset(s for pair in STATE_PAIRS for s in pair)
 _OPPOSITE = {a: b for a, b in STATE_PAIRS} | {b: a for a, b in STATE_PAIRS}
 ID_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*")  # matched whole (fullmatch): no trailing newline

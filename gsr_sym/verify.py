@@ -416,6 +416,14 @@ class Verifier:
             o = where.held or "?o"
             sub = self._ids.get(cmd.substance) if cmd.substance is not None else None
             return self._fill(tuple((name, args(o, x, sub)) for name, args in _SUBSTANCE_SCHEMAS[verb]), state)
+        if verb in ("attach", "drape", "overlay"):  # the held X (or the one named) onto Y
+            o = (self._ids.get(cmd.held) if cmd.held is not None else None) or where.held or "?o"
+            return self._grounded(verb, (o, x))
+        if verb == "detach":
+            return self._fill((("detach", (x, None)),), state)
+        if verb in _HEAT_SCHEMAS:  # cook / freeze X: the source (and a vessel between) filled from the state
+            return self._fill(tuple((name, (x, *(None,) * (self._schemas[name].arity - 1)))
+                                    for name in _HEAT_SCHEMAS[verb]), state)
         if verb == "open":
             return self._grounded("open", (x, self._guard.get(x, x)))
         if verb == "close":
@@ -599,7 +607,9 @@ class Verifier:
         if isinstance(cmd, Command) and cmd.verb == "place_next_to" and "place-next-to" not in self._schemas:
             return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
                     "'place next to'; use place on", str(cmd), None)
-        if isinstance(cmd, Command) and cmd.verb in ("fold", "unfold") and cmd.verb not in self._schemas:
+        if isinstance(cmd, Command) and cmd.verb in ("fold", "unfold", "cook", "freeze", "attach", "detach", "drape",
+                                                     "overlay") and \
+                (_HEAT_SCHEMAS[cmd.verb][0] if cmd.verb in _HEAT_SCHEMAS else cmd.verb) not in self._schemas:
             return (False, ErrorKind.UNKNOWN_ACTION, f"the {self.problem.domain.name} domain has no "
                     f"'{cmd.verb}'", str(cmd), None)
         if isinstance(cmd, Command) and cmd.verb in SUBSTANCE_VERBS and \
@@ -884,6 +894,15 @@ _SUBSTANCE_SCHEMAS = {
     "fill": (("fill", lambda o, x, s: (o, x, s)), ("fill-switched", lambda o, x, s: (o, x, s))),
     "pour": (("pour", lambda o, x, s: (o, x, s)),),
     "apply": (("apply", lambda o, x, s: (o, x, s)), ("apply-poured", lambda o, x, s: (o, x, s))),
+}
+
+
+#: cook / freeze X (household): the schemas, tried in order (X first; the source and a vessel filled in)
+_HEAT_SCHEMAS = {
+    "cook": ("cook-on", "cook-in-vessel-on", "cook-on-vessel-on", "cook-in", "cook-in-in-vessel", "cook-in-on-vessel",
+             "cook-shut", "cook-shut-in-vessel", "cook-shut-on-vessel"),
+    "freeze": ("freeze-in", "freeze-in-in-vessel", "freeze-in-on-vessel", "freeze-shut", "freeze-shut-in-vessel",
+               "freeze-shut-on-vessel"),
 }
 
 

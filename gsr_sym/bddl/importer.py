@@ -31,12 +31,15 @@ _DIGITS = re.compile(r"[0-9]{1,6}")
 _ORDER = {"top_region": 0, "middle_region": 1, "bottom_region": 2}
 _ON = {"on", "ontop", "onfloor", "ontop_of"}
 _IN = {"in", "inside"}
-_STATE = {"folded": ("folded", "folded"), "unfolded": ("unfolded", "unfolded"), "open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
+_STATE = {"cooked": ("cooked", "cooked"), "hot": ("hot", "hot"), "frozen": ("frozen", "frozen"),
+          "folded": ("folded", "folded"), "unfolded": ("unfolded", "unfolded"), "open": ("open", "opened"), "close": ("closed", "closed"), "closed": ("closed", "closed"),
           "turnon": ("on", "turned-on"), "toggled_on": ("on", "turned-on"), "turnoff": ("off", "turned-off")}
 #: BEHAVIOR's substance relations -> the scene graph's (household; BEHAVIOR's contains is ``holds``)
 _SUBSTANCE = {"covered": "covered", "filled": "filled", "contains": "holds", "saturated": "saturated",
               "insource": "insource"}
 #: the goal predicate of each (``holds`` is the PDDL ``contains``)
+#: BEHAVIOR's fixing relations (household): the thing hangs on, is draped over or overlaid on the other
+_FIXING = ("attached", "draped", "overlaid")
 _SUBSTANCE_GOAL = {"covered": "covered", "filled": "filled", "contains": "contains", "saturated": "saturated"}
 _UNSUPPORTED = {"nextto": "the gsr domain has no next-to relation", "under": "the gsr domain has no under relation",
                 "touching": "the domain has no touching relation",
@@ -207,7 +210,8 @@ def import_task(task: BddlTask, domain: DomainBundle | str = "household", *,
     relative = "anchored" in bundle.domain.predicates
     later = []
     for lit in task.init:
-        if relative and (lit.head or "") in ("under", "nextto", "attached"):
+        if relative and (lit.head or "") in ("under", "nextto", "attached") and \
+                not ((lit.head or "") == "attached" and "attached" in bundle.domain.predicates):
             later.append(lit)  # after every On/In: they place only what nothing else places
         else:
             _init(b, lit)
@@ -397,8 +401,17 @@ def _init(b: _Build, lit: Expr) -> None:
     head = lit.head or ""
     args = lit.items[1:]
     substances = "covered" in b.table.bundle.domain.predicates
-    if substances and head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _SUBSTANCE:
-        return  # (not (covered x dust)): what the scene graph says when it has no such edge
+    if substances and head == "not" and len(args) == 1 and isinstance(args[0], Expr) and \
+            args[0].head in (*_SUBSTANCE, "cooked", "hot", "frozen"):
+        return  # (not (covered x dust)), (not (cooked x)): what the scene graph says when it has no such edge or state
+    if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _FIXING and \
+            "attached" in b.table.bundle.domain.predicates:
+        return  # (not (attached x y)): the scene graph has no such edge
+    if head in _FIXING and len(args) == 2 and "attached" in b.table.bundle.domain.predicates:
+        pair = _fixing_pair(b, lit, args)
+        if pair is not None and (pair[0], head, pair[1]) not in b.substance_edges:
+            b.substance_edges.append((pair[0], head, pair[1]))
+        return
     if substances and head in _SUBSTANCE and len(args) == 2:
         pair = _substance_pair(b, lit, args)
         if pair is not None:
@@ -452,7 +465,7 @@ def _init(b: _Build, lit: Expr) -> None:
             return
         states = b.nodes[x.node]["states"]
         pair = {"open": "closed", "closed": "open", "on": "off", "off": "on", "folded": "unfolded",
-                "unfolded": "folded"}[state]
+                "unfolded": "folded", "cooked": "raw", "hot": "unheated", "frozen": "thawed"}[state]
         if pair in states:
             states.remove(pair)
         if state not in states:
@@ -491,6 +504,7 @@ def _rooms(b: _Build, *, movable: bool) -> None:
     changes, so "next to x" is "on that floor").  The ground is a ``floor``, or else a fixed synset
     under ``location.n.01`` (a lawn, a driveway)."""
     rooms: dict[str, list[str]] = {}
+    fixed = {x for x, rel, _ in b.substance_edges if rel in _FIXING}  # hung, draped, overlaid: held there
     for lit in b.task.init:
         if lit.head == "inroom" and len(lit.items) == 3 and all(isinstance(x, Sym) for x in lit.items[1:]):
             ref = b.refs.get(lit.items[1].text)  # type: ignore[union-attr]
@@ -502,7 +516,8 @@ def _rooms(b: _Build, *, movable: bool) -> None:
             continue
         for n in nodes:
             cat = b.table.category(b.cats[n])
-            if n == floors[0] or n in b.edges or cat.movable != movable or cat.name in ("floor", "region", "substance"):
+            if n == floors[0] or n in b.edges or cat.movable != movable or cat.name in ("floor", "region", "substance") \
+                    or n in fixed:
                 continue
             if movable or cat.kind == "furniture":
                 b.edges[n] = ("ontop", floors[0])
@@ -669,6 +684,12 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
             b.impossible[atom] = (f"{x.node} is a {cat.name}, which is never {state} in the {_dname(b)} domain; "
                                   "the negation holds whatever happens")
         return atom
+    if head in _FIXING and len(names) == 2 and "attached" in b.table.bundle.domain.predicates:
+        pair = _fixing_pair(b, e, names)
+        if pair is None:
+            b.weakened = True
+            return None
+        return f"({head} {pair[0]} {pair[1]})"
     if head in _SUBSTANCE_GOAL and len(names) == 2 and "covered" in b.table.bundle.domain.predicates:
         pair = _substance_pair(b, e, names)
         if pair is None:
@@ -705,7 +726,25 @@ def _substance_pair(b: _Build, lit: Expr, args: list) -> tuple[str, str] | None:
     if x.role != "object" or b.cats[x.node] == "substance":
         b.drop(b.task.echo(lit), f"{x.node} is not a thing a substance can be on or in", lit)
         return None
+    if (lit.head or "") in ("filled", "contains") and not b.table.category(b.cats[x.node]).container:
+        b.drop(b.task.echo(lit), f"{x.node} is a {b.cats[x.node]}, which holds nothing inside in the "
+               f"{_dname(b)} domain", lit)
+        return None
     return x.node, sub.node
+
+
+def _fixing_pair(b: _Build, lit: Expr, args: list) -> tuple[str, str] | None:
+    """(thing, what it is fixed to) of ``(attached x y)``, ``draped``, ``overlaid``; None (dropped, with
+    why) when either was dropped or x cannot be moved."""
+    x, y = _ref(b, args[0]), _ref(b, args[1])
+    if x is None or y is None or x.role != "object":
+        b.drop(b.task.echo(lit), "it names something that was dropped or is not an object", lit)
+        return None
+    if not b.table.category(b.cats[x.node]).movable:
+        b.drop(b.task.echo(lit), f"{x.node} is a {b.cats[x.node]}, which is fixed: nothing moves it to "
+               f"{y.node}", lit)
+        return None
+    return x.node, y.node
 
 
 def _tools(b: _Build) -> None:
@@ -720,6 +759,12 @@ def _tools(b: _Build) -> None:
             syn = kb.get(str(b.nodes[nid]["attributes"].get("bddl", "")))
             if syn is not None and "cloth" in syn.abilities:
                 b.nodes[nid]["attributes"]["foldable"] = True
+            if syn is not None and "attached" in b.table.bundle.domain.predicates:
+                for ability in ("attachable", "drapeable"):
+                    if ability in syn.abilities:
+                        b.nodes[nid]["attributes"][ability] = True
+    if kb is not None and "cookable" in b.table.bundle.domain.predicates:
+        _heat(b)
     by_synset: dict[str, list[str]] = {}
     for nid, cat in b.cats.items():
         if cat == "substance":
@@ -754,10 +799,46 @@ def _tools(b: _Build) -> None:
             attrs["removes_when"] = {k: when[k] for k in sorted(when)}
 
 
+def _heat(b: _Build) -> None:
+    """Heat and cold from BEHAVIOR's knowledge base: things that are ``cookable`` / ``freezable``, and
+    each ``heatSource`` (a stove heats what is on it, a toaster what is inside, an oven what is inside
+    while closed: its requires_inside / requires_closed) or ``coldSource`` (a fridge: inside, closed
+    where it requires it) as node attributes.  A heat source that must be toggled on but whose
+    category cannot be switched heats nothing here (left without the attribute)."""
+    from gsr_sym.bddl.knowledge import params
+
+    for nid, node in b.nodes.items():
+        cat_name = b.cats.get(nid)
+        syn = str(node["attributes"].get("bddl", ""))
+        if cat_name in (None, "substance", "region", "drawer", "compartment") or ".n." not in syn:
+            continue
+        key = ("params", syn)
+        if key not in b.resolved:
+            b.resolved[key] = params(syn)
+        ann = b.resolved[key]
+        if not ann:
+            continue
+        cat, attrs = b.table.category(cat_name), node["attributes"]
+        if "cookable" in ann and cat.movable:
+            attrs["cookable"] = True
+        if "freezable" in ann and cat.movable:
+            attrs["freezable"] = True
+        hs = ann.get("heatSource")
+        if isinstance(hs, dict) and cat.switchable:
+            inside = bool(hs.get("requires_inside")) and cat.container
+            attrs["heat_source"] = ("shut" if hs.get("requires_closed") and cat.openable else "inside") if inside \
+                else "on"
+        cs = ann.get("coldSource")
+        if isinstance(cs, dict) and cat.container and (cs.get("requires_inside", 1.0) or not cs):
+            attrs["cold_source"] = "shut" if cs.get("requires_closed") and cat.openable else "inside"
+
+
 def _has_state(b: _Build, cat: Any, state: str) -> bool:
     """Whether things of ``cat`` have ``state`` in the domain (folded: anything, where the domain has it)."""
     if state in ("folded", "unfolded"):
         return "folded" in b.table.bundle.domain.predicates
+    if state in ("cooked", "hot", "frozen"):
+        return state in b.table.bundle.domain.predicates
     return cat.switchable if state in ("on", "off") else (cat.openable or cat.kind == "drawer")
 
 

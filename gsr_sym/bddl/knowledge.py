@@ -136,6 +136,13 @@ def _params() -> dict:
         return json.load(fh)
 
 
+def params(synset: str) -> dict:
+    """Every annotation of ``synset`` with its parameters (``{"heatSource": {"requires_inside": 1.0,
+    …}, "cookable": {…}, …}``), from ``propagated_annots_params.json``; empty when unknown."""
+    entry = _params().get(synset.lower())
+    return entry if isinstance(entry, dict) else {}
+
+
 def remover(synset: str) -> dict[str, tuple[tuple[str, str], ...]] | None:
     """BEHAVIOR's ``particleRemover`` annotation of ``synset``: each substance synset it removes, with
     the conditions (``(("saturated", "water.n.06"),)``: only while soaked with water; empty: always);
@@ -167,4 +174,4 @@ def lemma(synset: str) -> str:
     return head if sep else synset.lower()
 
 
-__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root", "remover"]
+__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root", "params", "remover"]
