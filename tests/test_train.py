@@ -58,6 +58,7 @@ step = 1.0
 grounding = 1.0
 termination = 1.0
 progress = 0.5
+distance = 0.5
 [reward_options]
 penalty = 0.5
 [train]
@@ -136,14 +137,40 @@ def test_grpo_logs_every_reward_component_and_reloads(tmp_path, data, sft):
     final = run_grpo(load_grpo(tmp_path / "g.toml"))
     rows = [r for r in _log(tmp_path / "grpo") if "reward" in r]
     assert len(rows) == 2
-    for name in ("step_reward", "grounding_reward", "termination_reward", "progress_reward"):
+    for name in ("step_reward", "grounding_reward", "termination_reward", "progress_reward", "distance_reward"):
         assert f"rewards/{name}/mean" in rows[0]
+    assert all(-1.0 <= r["rewards/distance_reward/mean"] <= 1.0 for r in rows)
     ev = json.loads((tmp_path / "grpo" / "eval.json").read_text())
     assert set(ev) == {"before", "after"} and -3 <= ev["after"]["sampled_total"] <= 3
     from gsr_sym.bench.runner import run_episode
 
     ep = run_episode("sod-easy-00", 0, 0.0, f"hf:{final}?mode=rank", max_steps=2)
     assert ep.steps == 2 and all(r["valid"] for r in ep.reports)
+
+
+def test_the_experiment_in_miniature_evaluates_and_tables_every_kind_of_row(tmp_path, sft, monkeypatch):
+    """make experiment's eval and table stages on a tiny checkpoint, one task per cell."""
+    import shutil
+
+    from gsr_sym.train import experiment
+
+    out = tmp_path / "exp"
+    for stage in ("sft", "grpo"):
+        shutil.copytree(sft, out / stage / "final")
+    monkeypatch.setattr(experiment, "TASKS_PER_CELL", 1)
+    keep = ["random-rank", "grpo-free", "grpo-grammar", "grpo-rank", "grpo-free@test2"]
+    experiment.stage_eval(out, keep)
+    experiment.record_stage(out, "eval", 1.0, skipped=False)
+    text = experiment.stage_table(out)
+    for kind in ("## The model alone", "## The model with the verifier", "## No model", "## Provenance"):
+        assert kind in text
+    assert "second test set" in text and "GSR-8B (paper), GCG by the table mapping (used)" in text
+    res = json.loads((out / "results.json").read_text())["runs"]
+    assert set(res) == set(keep)
+    assert all(sum(c["tasks"] for c in r["cells"].values()) == 9 for r in res.values())
+    assert res["random-rank"]["trials"] == 3 and res["grpo-free"]["trials"] == 1
+    gen = json.loads((out / "bench" / "grpo-grammar" / "generation.json").read_text())
+    assert gen["mode"] == "grammar" and gen["kind"] == "model" and gen["tasks"] == "frozen"
 
 
 def test_gpu_recipe_dry_run_on_a_tiny_qwen3(tmp_path, data):
