@@ -50,6 +50,8 @@
 ;; it), inside a toaster-like one (heats-in h) or inside a closed oven-like one (heats-shut h),
 ;; directly or in or on a vessel inside; freeze x (freezable) makes it frozen and no longer hot
 ;; inside a cold source (cools-in c), closed where it must be (cools-shut c: a fridge).
+;; Cooking what a container holds: cook c turns the substance s it is filled with or holds into d
+;; (cooks-into s d), which is then real, where heat reaches c as it would reach a thing.
 ;; Fixing: attach the held attachable x to an attachable y (a wreath on a nail), drape the held
 ;; drapeable x over y, overlay the held cloth x on y (a sheet on a bed); x is then on nothing, held
 ;; by y, and detach takes an attached x back into the empty gripper.
@@ -144,7 +146,11 @@
     (draped ?x - physical ?y - physical)
     (overlaid ?x - physical ?y - physical)
     (attachable ?x - physical)
-    (drapeable ?x - physical))
+    (drapeable ?x - physical)
+    ;; a substance that exists (BEHAVIOR's real: one in the future state is made by a transition) and
+    ;; what a substance becomes cooked (cooks-into water cooked_water: BEHAVIOR's substance cooking)
+    (real ?s - substance)
+    (cooks-into ?s - substance ?d - substance))
 
   (:action pick
     :parameters (?o - movable ?s - physical)
@@ -435,4 +441,35 @@
   (:action overlay
     :parameters (?x - movable ?y - physical)
     :precondition (and (holding ?x) (foldable ?x))
-    :effect (and (overlaid ?x ?y) (clear ?x) (handempty) (not (holding ?x)))))
+    :effect (and (overlaid ?x ?y) (clear ?x) (handempty) (not (holding ?x))))
+
+  ;; cook what a container holds (BEHAVIOR's substance cooking): s becomes d, which is then real
+  (:action cook-filled-on
+    :parameters (?c - movable ?h - physical ?s - substance ?d - substance)
+    :precondition (and (handempty) (filled ?c ?s) (cooks-into ?s ?d) (ontop ?c ?h) (heats-on ?h) (turned-on ?h))
+    :effect (and (filled ?c ?d) (contains ?c ?d) (real ?d) (not (filled ?c ?s)) (not (contains ?c ?s))))
+
+  (:action cook-contents-on
+    :parameters (?c - movable ?h - physical ?s - substance ?d - substance)
+    :precondition (and (handempty) (contains ?c ?s) (cooks-into ?s ?d) (ontop ?c ?h) (heats-on ?h) (turned-on ?h))
+    :effect (and (contains ?c ?d) (real ?d) (not (filled ?c ?s)) (not (contains ?c ?s))))
+
+  (:action cook-filled-in
+    :parameters (?c - movable ?h - physical ?s - substance ?d - substance)
+    :precondition (and (handempty) (filled ?c ?s) (cooks-into ?s ?d) (inside ?c ?h) (heats-in ?h) (turned-on ?h))
+    :effect (and (filled ?c ?d) (contains ?c ?d) (real ?d) (not (filled ?c ?s)) (not (contains ?c ?s))))
+
+  (:action cook-contents-in
+    :parameters (?c - movable ?h - physical ?s - substance ?d - substance)
+    :precondition (and (handempty) (contains ?c ?s) (cooks-into ?s ?d) (inside ?c ?h) (heats-in ?h) (turned-on ?h))
+    :effect (and (contains ?c ?d) (real ?d) (not (filled ?c ?s)) (not (contains ?c ?s))))
+
+  (:action cook-filled-shut
+    :parameters (?c - movable ?h - physical ?s - substance ?d - substance)
+    :precondition (and (handempty) (filled ?c ?s) (cooks-into ?s ?d) (inside ?c ?h) (heats-shut ?h) (turned-on ?h) (closed ?h))
+    :effect (and (filled ?c ?d) (contains ?c ?d) (real ?d) (not (filled ?c ?s)) (not (contains ?c ?s))))
+
+  (:action cook-contents-shut
+    :parameters (?c - movable ?h - physical ?s - substance ?d - substance)
+    :precondition (and (handempty) (contains ?c ?s) (cooks-into ?s ?d) (inside ?c ?h) (heats-shut ?h) (turned-on ?h) (closed ?h))
+    :effect (and (contains ?c ?d) (real ?d) (not (filled ?c ?s)) (not (contains ?c ?s)))))

@@ -33,7 +33,8 @@ command                    what it does
                            ``pour … on``)
 ``fold X``, ``unfold X``   cloth, with an empty gripper
 ``cook X``                 X is cooked and hot where a heat source that is on heats
-                           it (on a stove, in a closed oven, in or on a pan there)
+                           it (on a stove, in a closed oven, in or on a pan there);
+                           a container X: what it holds is cooked (``cook S in X``)
 ``freeze X``               X is frozen inside a cold source (a closed fridge)
 ``attach to Y``            the held X hangs on Y (``attach X to Y``); ``detach X``
                            takes it back into the empty gripper
@@ -84,6 +85,8 @@ ARITY.update({v: 1 for v in EXTRA_VERBS})
 #: The substance verbs: the written form with the substance named (``clean S off X``).
 SUBSTANCE_VERBS = {"clean": "clean {s} off {x}", "soak": "soak {s} in {x}", "fill": "fill {s} from {x}",
                    "pour": "pour {s} into {x}", "apply": "apply {s} to {x}"}
+#: every verb that may name a substance, written with it (``cook water_1 in kettle_1``: what X holds)
+_SUBSTANCE_FORMS = {**SUBSTANCE_VERBS, "cook": "cook {s} in {x}"}
 _SUB = r"(?:(?P<sub>\S+)\s+)?"
 
 _OBJ = r"(?P<obj>\S+)"
@@ -104,7 +107,7 @@ _PATTERNS: tuple[tuple[str, re.Pattern[str]], ...] = tuple(
         ("detach", rf"(?:detach|unhang|unhook)\s+{_OBJ}"),
         ("drape", rf"drape\s+(?:(?P<held>\S+)\s+)?(?:over|on|onto)\s+{_OBJ}"),
         ("overlay", rf"(?:overlay|spread)\s+(?:(?P<held>\S+)\s+)?(?:on|onto|over)\s+{_OBJ}"),
-        ("cook", rf"cook\s+{_OBJ}"),
+        ("cook", rf"cook\s+(?:(?P<sub>\S+)\s+in\s+)?{_OBJ}"),
         ("freeze", rf"freeze\s+{_OBJ}"),
         ("fold", rf"fold\s+{_OBJ}"),
         ("unfold", rf"unfold\s+{_OBJ}"),
@@ -159,7 +162,7 @@ class Command:
         if self.verb == "end":
             return "END"
         if self.substance is not None:
-            return SUBSTANCE_VERBS[self.verb].format(s=self.substance, x=" ".join(self.args))
+            return _SUBSTANCE_FORMS[self.verb].format(s=self.substance, x=" ".join(self.args))
         if self.held is not None:  # place X on Y / place X inside Y / attach X to Y …
             verb, word = {"place_on": ("place", "on"), "place_inside": ("place", "inside"),
                           "place_next_to": ("place", "next to"), "attach": ("attach", "to"),

@@ -57,7 +57,7 @@ _KEYWORDS = frozenset({"and", "or", "not", "imply", "forall", "exists", "when", 
 STATE_PREDICATES = {"open": "opened", "closed": "closed", "on": "turned-on", "off": "turned-off",
                     "full": "full", "empty": "empty", "folded": "folded", "unfolded": "unfolded",
                     # household (BEHAVIOR's cooked, hot, frozen; raw, unheated and thawed are their absence)
-                    "cooked": "cooked", "hot": "hot", "frozen": "frozen"}
+                    "cooked": "cooked", "hot": "hot", "frozen": "frozen", "real": "real"}
 PREDICATE_STATES = {v: k for k, v in STATE_PREDICATES.items()}
 SG_RELATIONS = ("ontop", "inside")
 #: Substance relations of the scene graph -> PDDL predicates (household; ``holds`` is BEHAVIOR's contains).
@@ -91,6 +91,25 @@ class Indexed:
     def fits(self, problem: "Problem") -> bool:
         return self.init is problem.init and self.static is problem.static
 
+
+
+def _comment(text: str) -> str:
+    """``text`` as PDDL comment lines: each of its lines after ``;;`` (a line break in an
+    instruction cannot end the comment and write PDDL), control characters escaped."""
+    from gsr_sym.errors import shown
+
+    return "".join(f";; {shown(line, len(line))}\n" for line in text.splitlines() or [""])
+
+
+def _pddl_name(name: str) -> str:
+    """``name`` as a PDDL name: itself when it is one (a letter, then letters, digits, ``_``, ``-``),
+    else with every other character made ``_`` (a problem name cannot end the ``define``)."""
+    import re
+
+    if re.fullmatch(r"[A-Za-z][A-Za-z0-9_\-]*", name or ""):
+        return name
+    fixed = re.sub(r"[^A-Za-z0-9_\-]", "_", name or "")[:256]
+    return fixed if fixed[:1].isalpha() else f"p_{fixed}"
 
 @dataclass(frozen=True, eq=False)
 class Problem:
@@ -173,9 +192,9 @@ class Problem:
         note = ""
         if self.goal is not None and not is_conjunctive(self.goal):
             note = ";; the goal is not a conjunction of atoms: STRIPS-only planners cannot read it\n"
-        instr = f";; {self.instruction}\n" if self.instruction else ""
+        instr = _comment(self.instruction) if self.instruction else ""
         objs = f"  (:objects\n{objs})\n" if objects else ""
-        return (f"{instr}{note}(define (problem {self.name})\n  (:domain {self.domain.name})\n"
+        return (f"{instr}{note}(define (problem {_pddl_name(self.name)})\n  (:domain {self.domain.name})\n"
                 f"{objs}  (:init\n{init})\n  (:goal {goal}))\n")
 
     # -- back to the scene graph ------------------------------------------------
@@ -380,7 +399,7 @@ _STATIC_ADDS = frozenset({"zero", "succ", "positive", "room-for", "inner-within"
                           "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
                           "fits", "bears", "anchored", "beneath", "insource", "flows", "removes", "removes-soaked",
                           "absorbs", "foldable", "cookable", "freezable", "heats-on", "heats-in", "heats-shut",
-                          "cools-in", "cools-shut", "attachable", "drapeable"})
+                          "cools-in", "cools-shut", "attachable", "drapeable", "cooks-into"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
                           "clear", "opened", "closed", "turned-on", "turned-off"})
 
@@ -781,6 +800,11 @@ def _substance_facts(b: _Build) -> None:
             static.append(("foldable", ids[n.id]))  # cloth: a node that says so, or one folded or unfolded
         if heat:
             _heat_facts(n, ids[n.id], cats[n.id], static, fluent)
+            if a.get("cooks_into") is not None:  # what the substance becomes cooked (BEHAVIOR's substance cooking)
+                if cats[n.id].name != "substance":
+                    raise CompileError(f"{n.id} is {a_noun(cats[n.id].name)}; only a substance cooks into another",
+                                       where=f"node '{n.id}': attributes.cooks_into")
+                static.append(("cooks-into", ids[n.id], substance(a["cooks_into"], f"node '{n.id}': attributes.cooks_into")))
         for flag in ("attachable", "drapeable"):
             if a.get(flag) is True and flag in domain.predicates:
                 static.append((flag, ids[n.id]))
@@ -838,6 +862,10 @@ def _heat_facts(n, x: str, cat: Category, static: list[Atom], fluent: list[Atom]
     for word in ("cooked", "hot", "frozen"):
         if word in n.states:
             fluent.append((word, x))
+    if cat.name == "substance":  # it exists unless BEHAVIOR's future state says a transition makes it
+        if "future" not in n.states:
+            fluent.append(("real", x))
+
 
 
 def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
@@ -862,7 +890,8 @@ def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
         possible |= {"anchored", "beneath"}
     if "covered" in domain.predicates:
         possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs", "foldable", "cookable", "freezable",
-                     "heats-on", "heats-in", "heats-shut", "cools-in", "cools-shut", "attachable", "drapeable"}
+                     "heats-on", "heats-in", "heats-shut", "cools-in", "cools-shut", "attachable", "drapeable",
+                     "cooks-into"}
     if possible <= sp and not (_FLUENT_ADDS & sp):
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
         # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);

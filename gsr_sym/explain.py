@@ -162,6 +162,8 @@ _SUBSTANCE_SENTENCES = {
     "absorbs": "{x} is {kind}, which soaks nothing up",
     "insource": "{x} is {kind}, which gives no {s}",
     "flows": "{x} gives nothing unless it is turned on",
+    "cooks-into": "{x} does not cook into {s}",
+    "real": "{x} does not exist yet",
 }
 #: counted room (household): predicate -> (the relation counted, its within predicate, where the things
 #: are, what is counted, the kind of object)

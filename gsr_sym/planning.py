@@ -49,6 +49,48 @@ class PlanningError(GsrError):
     """No planner of that name, or a goal that cannot be made STRIPS."""
 
 
+class OutOfMemory(PlanningError):
+    """The planning child (reading, grounding, a planner process) passed its memory cap."""
+
+
+#: The cap on the address space of each process of a planning child (``resource.RLIMIT_AS``), in MB:
+#: ``GSR_SYM_PLAN_MEMORY`` or a command's ``--max-memory MB`` changes it.
+DEFAULT_MEMORY_MB = 4096
+#: The least and the most a cap may be (MB): below 256 MB Python and the planner cannot start.
+MEMORY_RANGE_MB = (256, 1 << 24)
+
+
+def memory_limit(mb: int | None = None) -> int:
+    """The memory cap in force, in MB: ``mb`` when given, else ``GSR_SYM_PLAN_MEMORY`` when set, else
+    :data:`DEFAULT_MEMORY_MB`.
+
+    Raises:
+        PlanningError: ``GSR_SYM_PLAN_MEMORY`` (or ``mb``) is not a whole number of megabytes in
+            :data:`MEMORY_RANGE_MB`.
+    """
+    lo, hi = MEMORY_RANGE_MB
+    if mb is None:
+        env = os.environ.get("GSR_SYM_PLAN_MEMORY")
+        if env is None or not env.strip():
+            return DEFAULT_MEMORY_MB
+        from gsr_sym.errors import shown
+
+        text = env.strip()
+        if not (text.isascii() and text.isdigit()) or not lo <= int(text) <= hi:
+            raise PlanningError(f"expected a whole number of megabytes from {lo} to {hi}, got {shown(repr(env), 80)}",
+                                where="GSR_SYM_PLAN_MEMORY")
+        return int(text)
+    if isinstance(mb, bool) or not isinstance(mb, int) or not lo <= mb <= hi:
+        raise PlanningError(f"the memory cap is a whole number of megabytes from {lo} to {hi}, got {mb!r}")
+    return mb
+
+
+def memory_words(mb: int, who: str = "the planner") -> str:
+    """What a planner that ran out of memory says: the cap, and how to raise it."""
+    return (f"{who} ran out of memory (the cap is {mb} MB a process; raise it with --max-memory MB "
+            "or GSR_SYM_PLAN_MEMORY)")
+
+
 @dataclass(frozen=True, slots=True)
 class PlanResult:
     """A planner's answer: ``status`` is ``solved``, ``unsolvable`` or ``error``/``timeout``.
@@ -233,6 +275,8 @@ def to_command(problem: Problem, action: str) -> str:
         return f"{name} {ids[0]}"
     if name in ("attach", "drape", "overlay"):
         return f"{name} {ids[0]} {dict(attach='to', drape='over', overlay='on')[name]} {ids[1]}"
+    if name.startswith(("cook-filled-", "cook-contents-")):  # what the container holds, named
+        return f"cook {ids[2]} in {ids[0]}"
     if name.startswith(("cook-", "freeze-")):  # household: every schema of cook X (freeze X) has X first
         return f"{name.split('-')[0]} {ids[0]}"
     if name in ("clean", "clean-soaked"):  # household substance skills: the substance named, as planned
@@ -261,6 +305,24 @@ def _environment():
     env = get_environment()
     env.credits_stream = None
     return env
+
+
+def warm() -> None:
+    """Import unified-planning and its planners here, once: a :func:`run_within` child forked
+    afterwards inherits them instead of spending seconds of its deadline importing them
+    (``baselines`` warms each worker once for its many jobs)."""
+    _environment()
+    from unified_planning.engines import PlanGenerationResultStatus  # noqa: F401
+    from unified_planning.io import PDDLReader  # noqa: F401
+    from unified_planning.shortcuts import OneshotPlanner  # noqa: F401
+
+    import importlib
+
+    for engine in ("up_fast_downward", "up_pyperplan"):
+        try:
+            importlib.import_module(engine)
+        except ImportError:  # the planner is missing: solve says so
+            pass
 
 
 def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | None = 60.0) -> PlanResult:
@@ -310,19 +372,27 @@ def solve(problem: Problem, planner: str = "fast-downward", *, timeout: float | 
             acts.append("(" + " ".join([name, *(str(p) for p in ai.actual_parameters)]) + ")")
         return PlanResult(planner, "solved", tuple(acts), tuple(to_command(problem, a) for a in acts), seconds)
     status = {S.UNSOLVABLE_PROVEN: "unsolvable", S.UNSOLVABLE_INCOMPLETELY: "unsolvable",
-              S.TIMEOUT: "timeout"}.get(res.status, "error")
+              S.TIMEOUT: "timeout", S.MEMOUT: "memory"}.get(res.status, "error")
     return PlanResult(planner, status, (), (), seconds, str(res.status.name))
 
 
-def solve_within(problem: Problem, planner: str = "fast-downward", *, timeout: float = 60.0) -> PlanResult:
+def solve_within(problem: Problem, planner: str = "fast-downward", *, timeout: float = 60.0,
+                 memory: int | None = None) -> PlanResult:
     """:func:`solve` with ``timeout`` bounding the whole call, unified-planning's grounding
-    included (:func:`run_within`: a child process stopped at the deadline); a ``timeout``
-    result when it passes."""
+    included, and ``memory`` (MB, :func:`memory_limit`) capping each of its processes
+    (:func:`run_within`: a child process stopped at the deadline); a ``timeout`` or ``memory``
+    result when one is passed."""
     t0 = time.monotonic()
-    answer = run_within(lambda: solve(problem, planner, timeout=timeout), timeout)
+    try:
+        answer = run_within(lambda: solve(problem, planner, timeout=timeout), timeout, memory=memory)
+    except OutOfMemory as exc:
+        return PlanResult(planner, "memory", (), (), time.monotonic() - t0, exc.message)
     if answer is None:
         return PlanResult(planner, "timeout", (), (), time.monotonic() - t0,
                           f"no answer within {timeout:g} s (grounding and search)")
+    if answer.status == "memory":
+        return PlanResult(planner, "memory", (), (), answer.seconds, memory_words(memory_limit(memory)),
+                          answer.goal_route)
     return answer
 
 
@@ -368,8 +438,9 @@ def _drive(problem: Problem, dom: str, prob: str, args: tuple[str, ...], timeout
             return PlanResult(planner, "timeout", (), (), time.perf_counter() - t0, goal_route=route)
         seconds = time.perf_counter() - t0
         if proc.returncode != 0 or not os.path.exists(plan):
-            # the driver's exit codes: 10-12 unsolvable, 23 search time out
-            status = "unsolvable" if proc.returncode in (10, 11, 12) else "error"
+            # the driver's exit codes: 10-12 unsolvable, 20/22/24 out of memory, 21/23 out of time
+            status = ("unsolvable" if proc.returncode in (10, 11, 12) else "memory" if proc.returncode in (20, 22, 24)
+                      else "timeout" if proc.returncode in (21, 23) else "error")
             why = _DRIVER_WORDS.get(proc.returncode, "Fast Downward stopped without a plan")
             if status == "error":
                 tail = [ln for ln in (proc.stderr + proc.stdout).splitlines() if ln.strip()][-1:]
@@ -416,25 +487,73 @@ def _run_group(cmd: list[str], cwd: str, timeout: float | None):
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
 
 
+def _memory_failure(exc: BaseException) -> bool:
+    """Whether ``exc`` is what running into the memory cap looks like when it is not a
+    :class:`MemoryError`: a library that cannot be mapped, a process or thread that cannot start."""
+    import errno
+
+    if isinstance(exc, MemoryError):
+        return True
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOMEM, errno.EAGAIN):
+        return True
+    text = str(exc).lower()
+    return isinstance(exc, (ImportError, OSError, RuntimeError)) and any(
+        w in text for w in ("failed to map segment", "cannot allocate memory", "can't start new thread",
+                            "out of memory"))
+
+
+def _cap_memory(mb: int) -> None:
+    """Cap this process's address space at ``mb`` MB (never above a cap already in force); the
+    processes it starts inherit the cap."""
+    import resource
+
+    want = mb << 20
+    try:
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        if soft != resource.RLIM_INFINITY and soft < want:
+            return
+        if hard != resource.RLIM_INFINITY:
+            want = min(want, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (want, hard))
+    except (ValueError, OSError):  # no such limit here: the deadline still holds
+        pass
+
+
 #: True in the child of :func:`run_within`: the planner's processes stay in its process group, so
 #: that stopping the group at the deadline stops them all.
 _IN_BOUNDED_CHILD = False
 
 
-def run_within(work, seconds: float):
+def run_within(work, seconds: float, *, memory: int | None = None):
     """``work()`` in a forked child process that is stopped (with every process it started) when
     ``seconds`` have passed, wherever it is: reading the problem, unified-planning's grounding,
-    Fast Downward's translator or its search.
+    Fast Downward's translator or its search.  Each process of the child may map at most
+    ``memory`` MB (``RLIMIT_AS``; default :func:`memory_limit`: 4096 MB, or ``GSR_SYM_PLAN_MEMORY``).
 
     Returns ``work()``'s value (it must pickle), or ``None`` at the deadline.  A
-    :class:`~gsr_sym.errors.GsrError` raised by ``work`` is raised here again; any other
-    exception becomes a :class:`RuntimeError` naming it (a bug, not bad input).
+    :class:`~gsr_sym.errors.GsrError` raised by ``work`` is raised here again; running out of
+    memory in the child is :class:`OutOfMemory` (naming the cap); any other exception becomes a
+    :class:`RuntimeError` naming it (a bug, not bad input).
     """
+    import shutil
+
+    cap = memory_limit(memory)
+    deadline = time.monotonic() + seconds
+    # the child's temporary files (Fast Downward's scratch folders, unified-planning's) go in a folder
+    # of the parent's, removed here whatever becomes of the child: a child stopped at the deadline
+    # leaves nothing behind
+    scratch = tempfile.mkdtemp(prefix="gsr-sym-child-")
+    try:
+        return _run_child(work, deadline, cap, scratch)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _run_child(work, deadline: float, cap: int, scratch: str):
     import pickle
     import select
     import signal
 
-    deadline = time.monotonic() + seconds
     r, w = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: never returns
@@ -447,14 +566,25 @@ def run_within(work, seconds: float):
                 pass
             global _IN_BOUNDED_CHILD
             _IN_BOUNDED_CHILD = True
+            os.environ["TMPDIR"] = scratch  # the planner processes it starts inherit it
+            tempfile.tempdir = scratch
+            _cap_memory(cap)
+            out_of_memory = False
             try:
                 payload: tuple = ("ok", work())
+            except MemoryError:
+                out_of_memory = True  # said after the except block, once its frames (and their data) are freed
             except GsrError as exc:
                 payload = ("gsr", type(exc), exc.message, exc.where)
             except BaseException as exc:  # noqa: BLE001 - reported to the parent as a bug
+                out_of_memory = _memory_failure(exc)
                 payload = ("bug", f"{type(exc).__name__}: {exc}")
+            if out_of_memory:
+                payload = ("memory",)
             try:
                 data = pickle.dumps(payload)
+            except MemoryError:
+                data = pickle.dumps(("memory",))
             except Exception as exc:  # noqa: BLE001
                 data = pickle.dumps(("bug", f"unpicklable result: {exc}"))
             with os.fdopen(w, "wb") as fh:
@@ -469,6 +599,8 @@ def run_within(work, seconds: float):
     except OSError:
         pass
 
+    ended: list[int] = []  # the child's wait status, once reaped
+
     def stop() -> None:
         for kill in (lambda: os.killpg(pid, signal.SIGKILL), lambda: os.kill(pid, signal.SIGKILL)):
             try:
@@ -476,7 +608,7 @@ def run_within(work, seconds: float):
             except (ProcessLookupError, PermissionError, OSError):
                 pass
         try:
-            os.waitpid(pid, 0)
+            ended.append(os.waitpid(pid, 0)[1])
         except ChildProcessError:
             pass
 
@@ -497,16 +629,34 @@ def run_within(work, seconds: float):
     except BaseException:  # interrupted: take the child and its planner down with it
         stop()
         raise
-    stop()  # it has written everything: reap it (and anything it left running)
+    # it has written everything (or died): reap it, and anything it left running
+    for _ in range(100):  # its exit follows the end of its answer at once (how it ended, if it wrote none)
+        try:
+            done, status = os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:
+            break
+        if done:
+            ended.append(status)
+            break
+        time.sleep(0.01)
+    stop()
     if not chunks:
-        raise PlanningError("the planning process ended without an answer (it was killed, perhaps for memory)")
-    payload = pickle.loads(b"".join(chunks))
+        how = ""
+        if ended and os.WIFSIGNALED(ended[0]):
+            how = f" (ended by {signal.Signals(os.WTERMSIG(ended[0])).name})"
+        raise OutOfMemory(f"the planning process ended without an answer{how}; {memory_words(cap, 'most likely it')}")
+    try:
+        payload = pickle.loads(b"".join(chunks))
+    except MemoryError:
+        raise OutOfMemory(memory_words(cap)) from None
     if payload[0] == "ok":
         return payload[1]
+    if payload[0] == "memory":
+        raise OutOfMemory(memory_words(cap))
     if payload[0] == "gsr":
         raise payload[1](payload[2], where=payload[3])
     raise RuntimeError(payload[1])
 
 
-__all__ = ["PLANNERS", "PlanResult", "PlanningError", "native_task", "run_within", "solve", "solve_with_driver", "solve_within",
-           "strips_task", "to_command"]
+__all__ = ["DEFAULT_MEMORY_MB", "PLANNERS", "OutOfMemory", "PlanResult", "PlanningError", "memory_limit", "native_task",
+           "run_within", "solve", "solve_with_driver", "solve_within", "strips_task", "to_command"]

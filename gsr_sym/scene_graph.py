@@ -37,7 +37,7 @@ RELATIONS = ("ontop", "inside", "beside", "under", "contains", *SUBSTANCE_RELATI
 INVERSE = {"under": "ontop", "contains": "inside"}
 #: Object states, in complementary pairs.
 STATE_PAIRS = (("open", "closed"), ("on", "off"), ("empty", "full"), ("folded", "unfolded"), ("cooked", "raw"),
-               ("hot", "unheated"), ("frozen", "thawed"))
+               ("hot", "unheated"), ("frozen", "thawed"), ("real", "future"))
 STATES = frozenset(s for pair in STATE_PAIRS for s in pair)
 _OPPOSITE = {a: b for a, b in STATE_PAIRS} | {b: a for a, b in STATE_PAIRS}
 ID_PATTERN = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*")  # matched whole (fullmatch): no trailing newline

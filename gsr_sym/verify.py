@@ -412,7 +412,7 @@ class Verifier:
             if x in self._counted:
                 return self._fill((("place-on-counted", (o, x, None, None)),), state)
             return self._grounded("place-on", (o, x))
-        if verb in SUBSTANCE_VERBS:
+        if verb in SUBSTANCE_VERBS and verb not in _HEAT_SCHEMAS:
             o = where.held or "?o"
             sub = self._ids.get(cmd.substance) if cmd.substance is not None else None
             return self._fill(tuple((name, args(o, x, sub)) for name, args in _SUBSTANCE_SCHEMAS[verb]), state)
@@ -422,8 +422,12 @@ class Verifier:
         if verb == "detach":
             return self._fill((("detach", (x, None)),), state)
         if verb in _HEAT_SCHEMAS:  # cook / freeze X: the source (and a vessel between) filled from the state
-            return self._fill(tuple((name, (x, *(None,) * (self._schemas[name].arity - 1)))
-                                    for name in _HEAT_SCHEMAS[verb]), state)
+            sub = self._ids.get(cmd.substance) if cmd.substance is not None else None
+            things = () if sub is not None else tuple((name, (x, *(None,) * (self._schemas[name].arity - 1)))
+                                                      for name in _HEAT_SCHEMAS[verb])
+            held = tuple((name, (x, None, sub, None)) for name in _CONTENTS_SCHEMAS if name in self._schemas) \
+                if verb == "cook" else ()
+            return self._fill(things + held, state)
         if verb == "open":
             return self._grounded("open", (x, self._guard.get(x, x)))
         if verb == "close":
@@ -904,6 +908,11 @@ _HEAT_SCHEMAS = {
     "freeze": ("freeze-in", "freeze-in-in-vessel", "freeze-in-on-vessel", "freeze-shut", "freeze-shut-in-vessel",
                "freeze-shut-on-vessel"),
 }
+
+
+#: cook X for a container X: what it is filled with or holds becomes what it cooks into (household)
+_CONTENTS_SCHEMAS = ("cook-filled-on", "cook-contents-on", "cook-filled-in", "cook-contents-in", "cook-filled-shut",
+                     "cook-contents-shut")
 
 
 def _with(args: tuple[str | None, ...], free: list[int], combo: tuple[str, ...]) -> tuple[str, ...]:

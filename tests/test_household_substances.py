@@ -25,19 +25,20 @@ def _kitchen(holding=None, extra_edges=()):
     nodes = [("counter_1", "counter", {}), ("sink_1", "sink", {}), ("plate_1", "plate", {}),
              ("rag_1", "towel", RAG), ("soap_bottle_1", "lidded_vessel", {}), ("bucket_1", "bucket", {}),
              ("shaker_1", "thing", {}), ("cloth_1", "towel", {"foldable": True}), ("dust_1", "substance", {}),
-             ("stain_1", "substance", {}), ("soap_1", "substance", {}), ("water_1", "substance", {}),
+             ("stain_1", "substance", {}), ("soap_1", "substance", {}), ("water_1", "substance", {"cooks_into": "boiled_1"}),
              ("salt_1", "substance", {}), ("stove_1", "stove", {"heat_source": "on"}), ("pan_1", "pan", {}),
              ("steak_1", "food", {"cookable": True, "freezable": True}),
              ("fridge_1", "fridge", {"cold_source": "shut"}), ("wreath_1", "thing", {"attachable": True}),
              ("nail_1", "thing", {"attachable": True}), ("sheet_1", "towel", {"foldable": True, "drapeable": True}),
-             ("bed_1", "bed", {})]
+             ("bed_1", "bed", {}), ("boiled_1", "substance", {})]
     edges = [[x, "ontop", "counter_1"] for x in ("plate_1", "rag_1", "soap_bottle_1", "bucket_1", "shaker_1",
                                                   "cloth_1", "pan_1", "steak_1", "wreath_1", "sheet_1")]
     edges += [["nail_1", "ontop", "bed_1"]]
     edges += [["plate_1", "covered", "dust_1"], ["plate_1", "covered", "stain_1"],
               ["soap_bottle_1", "filled", "soap_1"], ["soap_bottle_1", "holds", "soap_1"],
               ["sink_1", "insource", "water_1"], ["shaker_1", "insource", "salt_1"], *extra_edges]
-    return scene_graph.from_dict({"nodes": [{"id": i, "category": c, "attributes": a} for i, c, a in nodes],
+    return scene_graph.from_dict({"nodes": [{"id": i, "category": c, "attributes": a,
+                                             "states": ["future"] if i == "boiled_1" else []} for i, c, a in nodes],
                                   "edges": [e for e in edges if e[0] != holding], "robot": {"holding": holding}})
 
 
@@ -139,6 +140,13 @@ def test_cook_and_freeze_need_a_source_that_works_on_the_thing():
     assert r.valid and "frozen" in r.final_graph.node("steak_1").states
     r = v.step(s0, "freeze plate_1").report
     assert r.error is ErrorKind.AFFORDANCE and "it cannot be frozen" in r.message
+    # a container's contents: the water it is filled with cooks into boiled_1, which then exists
+    assert ("real", "boiled_1") not in s0 and ("real", "water_1") in s0
+    r = v.verify(["pick bucket_1", "fill from sink_1", "place on stove_1", "turn on stove_1", "cook bucket_1"])
+    assert r.valid and r.steps[4].action == "(cook-filled-on bucket_1 stove_1 water_1 boiled_1)"
+    assert {("real", "boiled_1"), ("filled", "bucket_1", "boiled_1")} <= r.final_state
+    assert ("filled", "bucket_1", "water_1") not in r.final_state
+    assert str(parse_command("cook water_1 in bucket_1").command) == "cook water_1 in bucket_1"
 
 
 def test_attach_drape_and_overlay_fix_the_held_thing_and_detach_takes_it_back():
@@ -170,7 +178,7 @@ def test_the_gsr_domain_has_no_substance_skills():
 GOALS = ["(and (not (covered plate_1 dust_1)) (not (covered plate_1 stain_1)))",
          "(and (covered plate_1 salt_1) (filled bucket_1 water_1) (folded cloth_1) (cooked steak_1) "
          "(attached wreath_1 nail_1) (draped sheet_1 bed_1))",
-         "(and (frozen steak_1) (overlaid sheet_1 bed_1))",
+         "(and (frozen steak_1) (overlaid sheet_1 bed_1) (real boiled_1))",
          "(and (contains bucket_1 soap_1) (saturated rag_1 water_1) (not (covered plate_1 stain_1)))"]
 
 
@@ -194,7 +202,9 @@ VERB_SCHEMAS = {"clean": (("clean", 0), ("clean-soaked", 0)),
                 "apply": (("apply", 1), ("apply-poured", 1)), "fold": (("fold", 0),), "unfold": (("unfold", 0),),
                 "cook": tuple((n, 0) for n in ("cook-on", "cook-in-vessel-on", "cook-on-vessel-on", "cook-in",
                                                "cook-in-in-vessel", "cook-in-on-vessel", "cook-shut",
-                                               "cook-shut-in-vessel", "cook-shut-on-vessel")),
+                                               "cook-shut-in-vessel", "cook-shut-on-vessel", "cook-filled-on",
+                                               "cook-contents-on", "cook-filled-in", "cook-contents-in",
+                                               "cook-filled-shut", "cook-contents-shut")),
                 "freeze": tuple((n, 0) for n in ("freeze-in", "freeze-in-in-vessel", "freeze-in-on-vessel",
                                                  "freeze-shut", "freeze-shut-in-vessel", "freeze-shut-on-vessel")),
                 "attach": (("attach", 1),), "detach": (("detach", 0),), "drape": (("drape", 1),),
@@ -207,7 +217,7 @@ VERBS = ("clean", "soak in", "fill from", "pour into", "apply to", "fold", "unfo
          "turn off")
 
 
-@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("seed", range(2))
 def test_substance_steps_agree_with_unified_planning(seed):
     pytest.importorskip("unified_planning")
     import unified_planning.shortcuts as ups

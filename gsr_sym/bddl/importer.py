@@ -407,6 +407,14 @@ def _init(b: _Build, lit: Expr) -> None:
     if head == "not" and len(args) == 1 and isinstance(args[0], Expr) and args[0].head in _FIXING and \
             "attached" in b.table.bundle.domain.predicates:
         return  # (not (attached x y)): the scene graph has no such edge
+    if head == "future" and len(args) == 1 and "real" in b.table.bundle.domain.predicates:
+        x = _ref(b, args[0])
+        if x is not None and b.cats[x.node] == "substance":
+            b.nodes[x.node]["states"].append("future")  # BEHAVIOR: a transition makes it (cooking, here)
+        else:
+            b.drop(b.task.echo(lit), "only a substance is made by a transition in the "
+                   f"{_dname(b)} domain", lit)
+        return
     if head in _FIXING and len(args) == 2 and "attached" in b.table.bundle.domain.predicates:
         pair = _fixing_pair(b, lit, args)
         if pair is not None and (pair[0], head, pair[1]) not in b.substance_edges:
@@ -684,6 +692,15 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
             b.impossible[atom] = (f"{x.node} is a {cat.name}, which is never {state} in the {_dname(b)} domain; "
                                   "the negation holds whatever happens")
         return atom
+    if head == "real" and len(names) == 1 and "real" in b.table.bundle.domain.predicates:
+        x = _ref(b, names[0])
+        if x is None or b.cats[x.node] != "substance":
+            b.weakened = True
+            b.drop(b.task.echo(e), (f"{x.node} is a {b.cats[x.node]}: " if x is not None else "")
+                   + f"only a substance (made by cooking what a container holds) is made real in the {_dname(b)} "
+                   "domain; the goal no longer asks for it", e)
+            return None
+        return f"(real {x.node})"
     if head in _FIXING and len(names) == 2 and "attached" in b.table.bundle.domain.predicates:
         pair = _fixing_pair(b, e, names)
         if pair is None:
@@ -807,9 +824,16 @@ def _heat(b: _Build) -> None:
     category cannot be switched heats nothing here (left without the attribute)."""
     from gsr_sym.bddl.knowledge import params
 
+    subs = {str(n["attributes"].get("bddl", "")).lower(): nid for nid, n in b.nodes.items()
+            if b.cats.get(nid) == "substance"}
     for nid, node in b.nodes.items():
         cat_name = b.cats.get(nid)
         syn = str(node["attributes"].get("bddl", ""))
+        if cat_name == "substance" and ".n." in syn:  # what it becomes cooked (BEHAVIOR's substance cooking)
+            into = (params(syn).get("cookable") or {}).get("substance_cooking_derivative_synset")
+            if isinstance(into, str) and into.lower() in subs:
+                node["attributes"]["cooks_into"] = subs[into.lower()]
+            continue
         if cat_name in (None, "substance", "region", "drawer", "compartment") or ".n." not in syn:
             continue
         key = ("params", syn)
