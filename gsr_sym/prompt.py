@@ -34,7 +34,7 @@ from gsr_sym.errors import LMError
 
 TEMPLATES = Path(__file__).parent / "templates"
 _KEYS = ("system", "user", "feedback", "history_empty", "scene", "answer", "answer_end")
-SCENE_FORMATS = ("text", "compact")
+SCENE_FORMATS = ("text", "compact", "fused")
 #: relation words of the compact form (the rest appear as they are)
 _REL = {"ontop": "on", "inside": "in"}
 _FIELDS = {"user": {"scene", "instruction", "history", "objects"}, "feedback": {"action", "message"},
@@ -68,12 +68,17 @@ class Template:
     def scene_text(self, observation: dict, info: dict | None = None) -> str:
         """The scene as this template shows it: the observation's text, or the compact form of
         ``info["graph"]`` (the observed scene graph as a dict)."""
-        if self.scene == "compact":
+        if self.scene in ("compact", "fused"):
             if not info or "graph" not in info:
-                raise LMError("the compact scene form needs the observed scene graph (info['graph'])",
+                raise LMError(f"the {self.scene} scene form needs the observed scene graph (info['graph'])",
                               where=f"template {self.name}")
-            return compact_scene(info["graph"])
+            return "\n".join(line for _, line in self.lines(info["graph"]))
         return observation["scene"]
+
+    def lines(self, graph: dict, *, seed: int | None = None) -> list[tuple[str | None, str]]:
+        """The scene's lines in this template's form (:func:`compact_lines`, fused or not), each
+        with its node id; the robot's line last, with None."""
+        return compact_lines(graph, seed=seed, fused=self.scene == "fused")
 
     def messages(self, *, scene: str, instruction: str, history: Sequence[str] = (),
                  objects: Sequence[str] = (), feedback: Sequence[tuple[str, str]] = ()) -> list[dict[str, str]]:
@@ -122,8 +127,9 @@ def load_template(name_or_path: str) -> Template:
         if key in data and not isinstance(data[key], str):
             raise LMError(f"'{key}' must be a string", where=str(path))
     answer = data.get("answer", "{action}")
-    if answer != "{action}" and scene != "compact":
-        raise LMError("an 'answer' with {line} needs the compact scene form (scene = \"compact\")", where=str(path))
+    if answer != "{action}" and scene not in ("compact", "fused"):
+        raise LMError("an 'answer' with {line} needs the compact or fused scene form (scene = \"compact\")",
+                      where=str(path))
     return Template(path.stem, data["system"], data["user"], data["feedback"], data.get("history_empty", "none"),
                     scene, answer, data.get("answer_end", "Action: END"))
 
@@ -148,7 +154,7 @@ def object_lines(lines: list[tuple[str | None, str]]) -> dict[str, str]:
     return {k: v for k, v in lines if k is not None}
 
 
-def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | None, str]]:
+def compact_lines(graph: dict, *, seed: int | None = None, fused: bool = False) -> list[tuple[str | None, str]]:
     """A scene-graph dict (``SceneGraph.to_dict()``, or an observation's ``info["graph"]``) as one
     line per object, what is known about it first and its id last, then the robot, each with
     its node id (None for the robot's)::
@@ -168,6 +174,18 @@ def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | N
     first, the trained model kept picking the cube it had just placed).  Objects in the graph's
     order, or shuffled with ``random.Random(seed)``; an object's relations in the graph's edge
     order.  Read loosely (an observation under noise need not be consistent).
+
+    ``fused=True`` writes each relation and its target as one word and drops the punctuation::
+
+        brown table
+        open on_table blue_box
+        in_blue_box red_cube_1
+        held green_cube_1
+
+    so that, with the ``idtail`` pre-tokenizer (`` in`` + ``_blue_box`` + `` red`` + ``_cube_1``), the
+    token two before an id's last token names where the object is: a model that writes a line and
+    must copy the id's rest from the scene matches two tokens (``_table``, `` blue``) instead of the
+    four or five of ``on table: blue`` (where ``in blue_box: blue`` shares the last two).
     """
     nodes = list(graph.get("nodes") or ())
     if seed is not None:
@@ -176,7 +194,8 @@ def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | N
         random.Random(seed).shuffle(nodes)
     rel: dict[str, list[str]] = {}
     for e in graph.get("edges") or ():
-        rel.setdefault(e.get("source"), []).append(f"{_REL.get(e.get('relation'), e.get('relation'))} {e.get('target')}")
+        word = _REL.get(e.get("relation"), e.get("relation"))
+        rel.setdefault(e.get("source"), []).append(f"{word}_{e.get('target')}" if fused else f"{word} {e.get('target')}")
     parent = {p: n.get("id") for n in nodes for p in n.get("parts") or ()}
     holding = (graph.get("robot") or {}).get("holding")
     lines: list[tuple[str | None, str]] = []
@@ -193,9 +212,13 @@ def compact_lines(graph: dict, *, seed: int | None = None) -> list[tuple[str | N
         bits += sorted(n.get("states") or ())
         extra = list(rel.get(nid, ()))
         if nid in parent and not nid.startswith(parent[nid] + "_"):
-            extra.append(f"part of {parent[nid]}")
+            extra.append(f"partof_{parent[nid]}" if fused else f"part of {parent[nid]}")
         if nid == holding:
             extra.append("held")
+        if fused:
+            desc = " ".join([*bits, *extra])
+            lines.append((nid, f"{desc} {nid}" if desc else nid))
+            continue
         desc = " ".join(bits)
         if extra:
             desc = f"{desc}, {', '.join(extra)}" if desc else ", ".join(extra)

@@ -333,7 +333,8 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
                  **kwargs: Any) -> list[float]:
     r"""A reward the paper lacks, for replies in the grounded template's form (the scene line of the
     object the action names, then ``Action: <command>``): 1.0 when the quoted line is that
-    object's line in ``scene`` as the compact form writes it, 0.0 otherwise (no quote, a line of
+    object's line in ``scene`` as the compact form writes it (or the fused form: the two never write the
+    same line), 0.0 otherwise (no quote, a line of
     another object or one the scene does not have, no command).  ``Action: END`` scores 1.0.
 
     The paper's R_G checks that the action's object is a node; this checks that what the reply says
@@ -349,7 +350,7 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
     from gsr_sym.prompt import command_object, compact_lines, object_lines
 
     tasks = _tasks(len(completions), scene, None, domain, need_goal=False)
-    lines_of: dict[int, dict[str, str]] = {}
+    lines_of: dict[int, dict[str, dict[str, str]]] = {}
     out: list[float] = []
     for t, c in zip(tasks, completions):
         text = completion_text(c).strip()
@@ -365,8 +366,9 @@ def quote_reward(prompts: Sequence[Any] | None, completions: Sequence[Any], *,
         lines = lines_of.get(id(t))
         if lines is None:
             graph = t.verifier.problem.graph.to_dict()
-            lines = lines_of[id(t)] = object_lines(compact_lines(graph))
-        out.append(1.0 if obj is not None and lines.get(obj) == head else 0.0)
+            lines = lines_of[id(t)] = {"compact": object_lines(compact_lines(graph)),
+                                       "fused": object_lines(compact_lines(graph, fused=True))}
+        out.append(1.0 if obj is not None and head in (lines["compact"].get(obj), lines["fused"].get(obj)) else 0.0)
     return out
 
 

@@ -285,6 +285,38 @@ def test_grounded_template_replies_with_the_objects_line_then_the_action(tmp_pat
     assert t.messages(scene=compact_scene(scene), instruction=row["instruction"]) == row["messages"][:2]
 
 
+def test_fused_template_writes_each_relation_and_target_as_one_word(tmp_path):
+    """The fused scene form: ``in_blue_box blue_cube_1``; with idtail the token two before the id's
+    rest names the object's place.  Its rows, rank answers and quote reward use that form."""
+    from gsr_sym.data import SetPlan, run
+    from gsr_sym.rewards import quote_reward
+    from gsr_sym.train.tokenizer import train_tokenizer
+
+    t = load_template("fused")
+    env = bench.make("sod-easy-00")
+    obs, info = env.reset(seed=0)
+    obs, _, _, _, info = env.step("pick blue_cube_1")
+    obs, _, _, _, info = env.step("place inside blue_box")
+    text = t.scene_text(obs, info)
+    assert "in_blue_box blue_cube_1" in text.splitlines() and "open on_table blue_box" in text.splitlines()
+    assert ":" not in text.replace("robot:", "")
+    lines = {k: v for k, v in t.lines(info["graph"]) if k is not None}
+    assert t.answer_text("pick blue_cube_2", lines) == "on_table blue_cube_2\nAction: pick blue_cube_2"
+    tok = train_tokenizer([text] * 20, vocab_size=300, pretokenizer="idtail")
+    pieces = tok.tokenize("\nin_blue_box blue_cube_1\non_table blue_cube_2")
+    i, j = pieces.index("_cube_1"), pieces.index("_cube_2")
+    assert pieces[i - 2] != pieces[j - 2] and pieces[i - 1] == pieces[j - 1]  # the place differs two back
+    scene = info["graph"]
+    assert quote_reward(None, ["on_table blue_cube_2\nAction: pick blue_cube_2",
+                               "on_table blue_cube_1\nAction: pick blue_cube_1",
+                               "on table: blue_cube_2\nAction: pick blue_cube_2"], scene=[scene] * 3) == [1.0, 0.0, 1.0]
+    run(tmp_path / "d", SetPlan(samples=80, seed=0, per_scene=80, kinds=("planning",), variants=1, prompt="fused",
+                                cells=("sod-easy",)), workers=1, progress=False)
+    from gsr_sym.data.check import check_folder
+
+    assert check_folder(tmp_path / "d").ok
+
+
 def test_rank_decoding_scores_the_templates_reply_form(tiny, monkeypatch):
     pol = make_lm_policy(f"hf:{tiny}?mode=rank")
     pol_t = load_template("grounded")

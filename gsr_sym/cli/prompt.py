@@ -58,9 +58,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.candidates:
             cands = action_space(env.task, info, goal).executable()
             if template.answer != "{action}":  # each in the reply form rank decoding scores
-                from gsr_sym.prompt import compact_lines, object_lines
+                from gsr_sym.prompt import object_lines
 
-                lines = object_lines(compact_lines(info["graph"]))
+                lines = object_lines(template.lines(info["graph"]))
                 cands = [template.answer_text(c, lines).replace("\n", " | ") for c in cands]
             print("[candidates]\n" + "\n".join(cands))
     except GsrError as exc:

@@ -165,10 +165,10 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
             raise LabelError("the actions do not reach the goal")
         answer = actions[0] if actions else "END"
         if "prompt" in params:
-            from gsr_sym.prompt import compact_lines, object_lines
+            from gsr_sym.prompt import object_lines
 
             t = prompt_template(str(params["prompt"]))
-            lines = compact_lines(g.to_dict(), seed=seed if params.get("shuffle") else None)
+            lines = t.lines(g.to_dict(), seed=seed if params.get("shuffle") else None)
             text = "\n".join(line for _, line in lines)
             # the reply in the template's form ("on table: red_cube_2\nAction: pick red_cube_2")
             return t.messages(scene=text, instruction=instruction or "")[1]["content"], \
@@ -195,7 +195,7 @@ def compute(kind: str, scene: str, goal: str | None, instruction: str | None, ac
 @functools.lru_cache(maxsize=8)
 def prompt_template(name: str):
     """A policy prompt template (gsr_sym/templates) for planning samples written in its form;
-    only templates whose scene form the engine can render (``compact``)."""
+    only templates whose scene form the engine can render (``compact``, ``fused``)."""
     from gsr_sym.errors import LMError
     from gsr_sym.prompt import load_template
 
@@ -203,8 +203,8 @@ def prompt_template(name: str):
         t = load_template(name)
     except LMError as exc:
         raise LabelError(str(exc)) from None
-    if t.scene != "compact":
-        raise LabelError(f"template '{name}' does not use the compact scene form; the engine writes only those")
+    if t.scene not in ("compact", "fused"):
+        raise LabelError(f"template '{name}' does not use the compact or fused scene form; the engine writes only those")
     return t
 
 

@@ -146,9 +146,9 @@ class LMPolicy:
         t = self.template
         if t.answer == "{action}":
             return commands
-        from gsr_sym.prompt import compact_lines, object_lines
+        from gsr_sym.prompt import object_lines
 
-        lines = object_lines(compact_lines(info["graph"]))
+        lines = object_lines(t.lines(info["graph"]))
         return [t.answer_text(c, lines) for c in commands]
 
     def settings(self) -> dict[str, Any]:

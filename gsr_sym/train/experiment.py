@@ -148,42 +148,43 @@ FOCUS_SCENES = 400
 FOCUS_CELLS = ("sod-easy", "sas-simple")
 
 
-def data_plan() -> "Any":
+def data_plan(template: str = TEMPLATE) -> "Any":
     from gsr_sym.data import SetPlan
 
     return SetPlan(samples=DATA_SCENES * DATA_PER_SCENE, seed=0, per_scene=DATA_PER_SCENE, kinds=("planning",),
-                   variants=1, prompt=TEMPLATE, orders="shuffled", reorders=REORDERS)
+                   variants=1, prompt=template, orders="shuffled", reorders=REORDERS)
 
 
-def focus_plan() -> "Any":
+def focus_plan(template: str = TEMPLATE) -> "Any":
     from gsr_sym.data import SetPlan
 
     return SetPlan(samples=FOCUS_SCENES * DATA_PER_SCENE, seed=1, per_scene=DATA_PER_SCENE, kinds=("planning",),
-                   variants=1, prompt=TEMPLATE, cells=FOCUS_CELLS, orders="shuffled", reorders=REORDERS)
+                   variants=1, prompt=template, cells=FOCUS_CELLS, orders="shuffled", reorders=REORDERS)
 
 
 #: the data folders of a run, by plan
 DATA_FOLDERS = {"data": data_plan, "data-focus": focus_plan}
 
 
-def stage_data(out: Path, workers: int = 2) -> None:
+def stage_data(out: Path, workers: int = 2, template: str = TEMPLATE) -> None:
     from gsr_sym.data import run
 
     for name, plan in DATA_FOLDERS.items():
-        run(out / name, plan(), workers=workers, progress=False)
+        run(out / name, plan(template), workers=workers, progress=False)
 
 
 def _folders(out: Path) -> tuple[str, ...]:
     return tuple(str(out / name) for name in DATA_FOLDERS)
 
 
-def stage_sft(out: Path, config: str) -> None:
+def stage_sft(out: Path, config: str, template: str | None = None) -> None:
     from gsr_sym.train.config import load_sft
     from gsr_sym.train.sft import run_sft
 
     if not (out / "sft" / "final" / "gsr_policy.json").is_file():
         cfg = load_sft(config, out=str(out / "sft"))
-        run_sft(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=_folders(out))))
+        cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, folders=_folders(out)))
+        run_sft(dataclasses.replace(cfg, template=template) if template else cfg)
 
 
 def stage_grpo(out: Path, config: str) -> None:
@@ -401,6 +402,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--grpo-config", default="configs/cpu-grpo.toml")
     p.add_argument("--workers", type=int, default=None,
                    help="at most this many processes per stage (data and GSR-Bench runs; default: each its own)")
+    p.add_argument("--template", default=TEMPLATE,
+                   help=f"the samples' and the model's prompt template (default {TEMPLATE}; an ablation: fused)")
     p.add_argument("--smollm2", action="store_true", help="also the SmolLM2-135M zero-shot rows (slow: make experiment-smollm2)")
     args = p.parse_args(argv)
     out = Path(args.out)
@@ -418,9 +421,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         t = time.perf_counter()
         done = _stage_done(out, s)
         if s == "data":
-            stage_data(out, **({"workers": args.workers} if args.workers else {}))
+            stage_data(out, **({"workers": args.workers} if args.workers else {}), template=args.template)
         elif s == "sft":
-            stage_sft(out, args.sft_config)
+            stage_sft(out, args.sft_config, args.template)
         elif s == "grpo":
             stage_grpo(out, args.grpo_config)
         elif s == "eval":
