@@ -97,6 +97,51 @@ def pick_place_trial(k: int) -> dict:
                 "support": str(g.support_of("target_1")), "stats": dict(eng.stats)}
 
 
+def shape_assets() -> list[str]:
+    """One asset of every graspable catalogue category (boxes apart: they are articulated), in file order."""
+    from gsr_sym.tasks.assets import catalogue
+
+    seen: dict[str, str] = {}
+    for a in catalogue().values():
+        if a.graspable and a.category not in seen and a.category != "box":
+            seen[a.category] = a.name
+    return list(seen.values())
+
+
+def shape_trial(asset: str, k: int) -> dict:
+    """Pick ``asset`` (its shape at the catalogue's size, at a random free pose and yaw on the
+    table) and put it inside an open box, on the table or on a cube, in turn by ``k``; things
+    wider than 10 cm go on the table."""
+    from gsr_sym.scene_graph import from_dict
+    from gsr_sym.sim.engine import Engine
+    from gsr_sym.sim.extract import extract
+    from gsr_sym.sim.world import build
+
+    rng = random.Random(f"sim-skills/shape/{asset}/{k}")
+    nodes = [{"id": "table", "category": "table"}, _node("red_box", "box_red", ("open",)), _node("target_1", asset),
+             _node("cube_1", "cube_white")]
+    edges = [["red_box", "ontop", "table"], ["target_1", "ontop", "table"], ["cube_1", "ontop", "table"]]
+    graph = from_dict({"nodes": nodes, "edges": edges})
+    with build(graph, seed=k) as world:
+        sx, sy, _ = world.sizes["target_1"]
+        kinds = ("inside", "table", "stack") if max(sx, sy) <= 0.10 else ("table",)
+        kind = kinds[k % len(kinds)]
+        dest = {"inside": "red_box", "table": "table", "stack": "cube_1"}[kind]
+        _randomise_pose(world, "target_1", rng)
+        eng = Engine(world, seed=k)
+        t0 = time.perf_counter()
+        a = eng.execute("pick", ("target_1", "table"))
+        b = eng.execute("place-inside" if kind == "inside" else "place-on", ("target_1", dest)) if a.success else None
+        wall = time.perf_counter() - t0
+        g = extract(world)
+        rel = "inside" if kind == "inside" else "ontop"
+        ok = bool(a.success and b and b.success and str(g.support_of("target_1")) == f"target_1 {rel} {dest}")
+        return {"trial": k, "asset": asset, "shape": world.shapes["target_1"].name, "kind": kind, "dest": dest,
+                "ok": ok, "seconds": wall,
+                "cause": a.cause if not a.success else (b.cause if b and not b.success else None),
+                "support": str(g.support_of("target_1"))}
+
+
 def articulated_trial(kind: str, k: int) -> dict:
     from gsr_sym.scene_graph import from_dict
     from gsr_sym.sim.engine import Engine
@@ -159,6 +204,7 @@ def main() -> int:
     ap.add_argument("--pick-place", type=int, default=100)
     ap.add_argument("--articulated", type=int, default=40)
     ap.add_argument("--appliances", type=int, default=20, help="trials of appliance doors and of switches")
+    ap.add_argument("--shapes", type=int, default=0, help="trials per graspable catalogue category (its shape)")
     ap.add_argument("--out", default="results/sim-skills")
     args = ap.parse_args()
 
@@ -168,6 +214,7 @@ def main() -> int:
     lids = [articulated_trial("lid", k) for k in range(args.articulated)]
     doors = [articulated_trial("door", k) for k in range(args.appliances)]
     switches = [articulated_trial("switch", k) for k in range(args.appliances)]
+    shaped = [shape_trial(a, k) for a in shape_assets() for k in range(args.shapes)]
     wall = time.perf_counter() - t0
     rate = lambda rs: sum(r["ok"] for r in rs) / len(rs) if rs else 0.0  # noqa: E731
     med = statistics.median(r["seconds"] for r in pp) if pp else float("nan")
@@ -192,7 +239,21 @@ def main() -> int:
               f"| collision check | {ck_s / max(ck_n, 1) * 1e6:.0f} µs ({ck_n} checks) |",
               f"| IK solve (null-space + refinement + FK check) | {ik_s / max(ik_n, 1) * 1e3:.2f} ms ({ik_n} solves) |",
               ""]
-    fails = [r for r in pp + drawers + lids + doors + switches if not r["ok"]]
+    if shaped:
+        lines += ["| catalogue asset (shape) | trials | success | failure causes |", "|---|---:|---:|---|"]
+        by_asset: dict[str, list[dict]] = {}
+        for r in shaped:
+            by_asset.setdefault(r["asset"], []).append(r)
+        for a, rs in by_asset.items():
+            cs: dict[str, int] = {}
+            for r in rs:
+                if not r["ok"]:
+                    c = str(r["cause"] or "relation not observed")
+                    cs[c] = cs.get(c, 0) + 1
+            why = ", ".join(f"{c} {n}" for c, n in sorted(cs.items())) or "–"
+            lines.append(f"| {a} ({rs[0]['shape']}) | {len(rs)} | {rate(rs):.0%} | {why} |")
+        lines += [f"| all shapes | {len(shaped)} | {rate(shaped):.1%} | |", ""]
+    fails = [r for r in pp + drawers + lids + doors + switches + shaped if not r["ok"]]
     groups = (("pick-and-place", pp), ("drawer", drawers), ("lid", lids), ("door", doors), ("switch", switches))
     causes: dict[tuple[str, str], int] = {}
     for name, rs in groups:
@@ -210,7 +271,8 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "skills.md").write_text(text, encoding="utf-8")
     (out / "skills.json").write_text(json.dumps({"pick_place": pp, "drawers": drawers, "lids": lids, "doors": doors,
-                                                 "switches": switches}, indent=1) + "\n", encoding="utf-8")
+                                                 "switches": switches, "shapes": shaped}, indent=1) + "\n",
+                                     encoding="utf-8")
     print(text)
     bars = [(rate(pp) >= 0.90, f"pick-and-place {rate(pp):.1%} >= 90 %"),
             (rate(drawers) >= 0.90, f"drawers {rate(drawers):.1%} >= 90 %"),

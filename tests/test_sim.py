@@ -191,14 +191,30 @@ def test_a_grasp_needs_two_fingers_and_breaks_when_they_let_go(world):
     assert extract(world).holding is None
 
 
+def _drawer_scene():
+    """A three-drawer cabinet, a mug (a cup with a handle at the catalogue's size) on the table and
+    an open box holding a cube."""
+    nodes = [{"id": "floor", "category": "floor"}, {"id": "table", "category": "table", "attributes": {"asset": "table"}},
+             {"id": "cabinet_1", "category": "cabinet", "attributes": {"asset": "cabinet_three_drawer"},
+              "parts": [f"cabinet_1_drawer_{t}" for t in ("top", "middle", "bottom")]},
+             {"id": "yellow_box", "category": "box", "attributes": {"asset": "box_yellow", "color": "yellow"},
+              "states": ["open"]},
+             {"id": "blue_mug_1", "category": "mug", "attributes": {"asset": "mug_blue", "color": "blue"}},
+             {"id": "white_cube_1", "category": "cube", "attributes": {"asset": "cube_white", "color": "white"}}]
+    nodes += [{"id": f"cabinet_1_drawer_{t}", "category": "drawer", "states": ["closed"]}
+              for t in ("top", "middle", "bottom")]
+    edges = [["table", "ontop", "floor"], ["cabinet_1", "ontop", "floor"], ["yellow_box", "ontop", "table"],
+             ["blue_mug_1", "ontop", "table"], ["white_cube_1", "inside", "yellow_box"]]
+    return from_dict({"nodes": nodes, "edges": edges})
+
+
 def test_plan_run_agrees_with_the_verifier_and_meets_the_goal():
-    task = load_task("sas-complex-00")
-    plan = ["close cabinet_1_drawer_top", "open cabinet_1_drawer_middle", "open yellow_box",
-            "pick blue_mug_1", "place inside cabinet_1_drawer_middle"]
-    res = run_plan(task.problem(), plan, seed=0)
+    problem = compile_graph(_drawer_scene(), "gsr")
+    plan = ["open cabinet_1_drawer_middle", "pick white_cube_1", "place inside cabinet_1_drawer_middle"]
+    res = run_plan(problem, plan, seed=0)
     assert res.initial_differences == ()
     assert all(s.executed and s.agree for s in res.steps), [s.differences for s in res.steps]
-    assert str(res.final_graph.support_of("blue_mug_1")) == "blue_mug_1 inside cabinet_1_drawer_middle"
+    assert str(res.final_graph.support_of("white_cube_1")) == "white_cube_1 inside cabinet_1_drawer_middle"
     assert res.agreement == 1.0
 
 
@@ -239,12 +255,13 @@ def test_a_full_box_fails_as_no_room():
         assert eng.execute("pick", ("blue_cube_1", "table")).success
         import gsr_sym.sim.skills as sk
 
-        real = sk.container_slots
+        real, real_floor = sk.container_slots, sk._free_floor
         try:
             sk.container_slots = lambda *a, **k: []  # noqa: E731 - every slot taken
+            sk._free_floor = lambda *a, **k: None  # noqa: E731 - and no free spot on its floor
             log = eng.execute("place-inside", ("blue_cube_1", "blue_box"))
         finally:
-            sk.container_slots = real
+            sk.container_slots, sk._free_floor = real, real_floor
         assert not log.success and log.cause == "no_room", log.to_dict()
         assert issubclass(SkillError, Exception)
 

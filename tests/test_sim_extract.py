@@ -42,11 +42,11 @@ def test_thresholds_decide_open_inside_and_ontop():
         assert "open" in extract(world).node("cabinet_1_drawer_middle").states
         assert "open" in extract(world, Thresholds(drawer_open=0.05)).node("cabinet_1_drawer_middle").states
         assert "closed" in extract(world, Thresholds(drawer_open=0.07)).node("cabinet_1_drawer_middle").states
-        # an item lifted 10 cm out of its box is neither inside it nor on anything
+        # an item lifted clear of its box (its own height and 5 cm) is neither inside it nor on anything
         item = next(e.source for e in graph.edges if e.relation == "inside")
         body = world.bodies[item]
         pos, orn = world.p.getBasePositionAndOrientation(body)
-        world.p.resetBasePositionAndOrientation(body, (pos[0], pos[1], pos[2] + 0.10), orn)
+        world.p.resetBasePositionAndOrientation(body, (pos[0], pos[1], pos[2] + world.sizes[item][2] + 0.05), orn)
         g1 = extract(world)
         assert g1.support_of(item) is None
         # put it on the table beside the box: on top of the table, not inside

@@ -87,9 +87,18 @@ def run_physics_task(task: Any, policy: str, *, trial: int = 0, noise: float = 0
     valid step executed in pybullet; the policy observes the re-extracted graph."""
     from gsr_sym.env.gym_env import GSREnv
 
+    from gsr_sym.sim.errors import SimError, SimUnavailable
+
     env = GSREnv(task, noise=noise, max_steps=max_steps, optimal_length=optimal_length, physics=True)
     try:
         return _loop(env, task.id, policy, trial, noise, base_seed)
+    except SimUnavailable:
+        raise
+    except SimError as exc:  # the scene has no physics model (a caddy's compartments): a failed episode
+        if env._sim is not None:
+            raise
+        return Episode(task.id, task.cell, trial, noise, policy, 0.0, False, 0, False, None,
+                       ({"physics_error": str(exc)},))
     finally:
         env.close()
 
@@ -243,8 +252,14 @@ def physics_summary(episodes: Sequence[Episode]) -> dict[str, Any]:
     cells: dict[str, dict[str, Any]] = {}
     causes: dict[str, dict[str, Any]] = {}
     for e in episodes:
-        c = cells.setdefault(e.cell, {"executed": 0, "succeeded": 0, "agreed": 0})
+        c = cells.setdefault(e.cell, {"executed": 0, "succeeded": 0, "agreed": 0, "not_built": 0})
         for rep in e.reports:
+            if isinstance(rep, dict) and rep.get("physics_error"):
+                c["not_built"] += 1
+                k = causes.setdefault("no_model", {"count": 0, "agreed": 0, "skills": {}})
+                k["count"] += 1
+                k["skills"]["build"] = k["skills"].get("build", 0) + 1
+                continue
             phys = rep.get("physics") if isinstance(rep, dict) else None
             if not phys:
                 continue
@@ -268,12 +283,13 @@ def physics_summary(episodes: Sequence[Episode]) -> dict[str, Any]:
 def _physics_tables(phys: dict[str, Any]) -> list[str]:
     pct = lambda v: "–" if v is None else f"{v:.1%}"  # noqa: E731
     lines = ["## Physics: executed actions per cell", "",
-             "| cell | executed | succeeded | ΔSG agreement |", "|---|---:|---:|---:|"]
+             "| cell | executed | succeeded | ΔSG agreement | scenes not built |", "|---|---:|---:|---:|---:|"]
     order = [c for c in CELLS if c in phys["cells"]] + sorted(c for c in phys["cells"] if c not in CELLS)
     for cell in order:
         c = phys["cells"].get(cell)
         if c:
-            lines.append(f"| {cell} | {c['executed']} | {pct(c['success_rate'])} | {pct(c['agreement'])} |")
+            lines.append(f"| {cell} | {c['executed']} | {pct(c['success_rate'])} | {pct(c['agreement'])} | "
+                         f"{c.get('not_built', 0)} |")
     lines += ["", "## Physics: failed actions by cause", ""]
     if not phys["causes"]:
         return lines + ["No executed action failed.", ""]

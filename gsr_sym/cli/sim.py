@@ -111,6 +111,8 @@ def _run(args: argparse.Namespace) -> int:
                                   encoding="utf-8")
     for d in res.initial_differences:  # what the physics could not build as the scene says
         print(f"initial scene: {d}")
+    for d in res.scene_notes:  # sizes the physics changed to build the scene (a box widened for its contents)
+        print(f"scene: {d}")
     for s in res.steps:
         text = " ".join(s.command.split())
         text = text if len(text) <= 44 else text[:43] + "…"

@@ -51,6 +51,7 @@ class RunResult:
     final_graph: SceneGraph
     goal_satisfied: bool | None
     seconds: float
+    scene_notes: tuple[str, ...] = ()  # where the physics departs from the scene file's sizes (a widened box)
 
     @property
     def agreement(self) -> float | None:
@@ -66,6 +67,7 @@ class RunResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {"steps": [s.to_dict() for s in self.steps], "initial_differences": list(self.initial_differences),
+                "scene_notes": list(self.scene_notes),
                 "agreement": self.agreement, "failed_actions": len(self.failed_actions),
                 "goal_satisfied": self.goal_satisfied,
                 "seconds": round(self.seconds, 3)}
@@ -139,7 +141,7 @@ def run_plan(problem: Problem, plan: Sequence[str | dict], *, seed: int = 0, wor
             if on_step is not None:
                 on_step(i, w)
         sat = verifier.score(state)[1] if problem.goal is not None else None
-        return RunResult(tuple(records), initial_diff, observed, sat, time.perf_counter() - t0)
+        return RunResult(tuple(records), initial_diff, observed, sat, time.perf_counter() - t0, tuple(w.notes))
     finally:
         if own:
             w.close()

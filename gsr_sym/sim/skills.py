@@ -32,6 +32,7 @@ LIFT = 0.14          # m lifted after a pick
 BASE_REACH = 0.5     # m from the base to a top-down target
 BASE_CLEAR = 0.15    # m from a furniture edge to the base
 TORSO_BELOW = 0.25   # m: a top-down target at most this far above the base
+LID_REACH = 0.40     # m: the highest point of a lid tab's arc at most this far above the base
 TOP_CONTACT = 0.008  # m: grasp frame above the top in a top contact grasp
 EAR_OPENING = 0.04   # m: the fingers' opening around a box's carry tab
 EAR_PINCH = 0.012    # m: the grasp frame below the carry tab's top
@@ -141,9 +142,15 @@ def _top_grasp(world: World, node: str) -> tuple[tuple[float, float, float], flo
     cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
     w = min(hi[0] - lo[0], hi[1] - lo[1])
     h = hi[2] - lo[2]
-    if w > MAX_OPENING - 0.02:
-        return (cx, cy, hi[2] + TOP_CONTACT), 0.0, 0.0, True
-    z = max(hi[2] - GRASP_DEPTH, lo[2] + FINGERTIP)
+    shape = world.shapes.get(node)
+    depth = GRASP_DEPTH
+    if shape is not None and shape.width is not None:  # a bottle's or a vase's neck
+        w, depth = shape.width, shape.depth
+    elif shape is not None:  # its own narrow side, not the turned AABB's
+        w = min(shape.size[0], shape.size[1])
+    if w > MAX_OPENING - 0.008:
+        raise SkillError("no_grasp", f"{node} is {w * 100:.0f} cm across, wider than the fingers can take")
+    z = max(hi[2] - depth, lo[2] + FINGERTIP)
     return (cx, cy, z), min(MAX_OPENING, w + FINGER_ROOM), max(0.0, w - 0.004), False
 
 
@@ -166,6 +173,54 @@ def _ear_grasp(world: World, node: str) -> tuple[tuple[float, float, float], tup
     yaw = p.getEulerFromQuaternion(orn)[2]
     grasp = (c[0], c[1], c[2] + EAR_H / 2 - EAR_PINCH)
     return grasp, (yaw + math.pi / 2, yaw - math.pi / 2)  # the fingers close along the box's x, across the tab
+
+
+def _pinch_grasp(world: World, node: str, shape) -> tuple[tuple[float, float, float], tuple[float, ...]]:
+    """A rim or handle pinch (gsr_sym.sim.shapes): the candidate nearest the robot's base, the
+    fingers closing across the wall; the grasp frame 1 cm below the rim, its fingertips clear of
+    what the thing stands on."""
+    p = world.p
+    pos, orn = p.getBasePositionAndOrientation(world.bodies[node])
+    yaw = p.getEulerFromQuaternion(orn)[2]
+    lo, _ = world.aabb(node)
+    bx, by = world.base_pose[0][:2]
+    sup = world.graph.support_of(node)
+    inner = None
+    if sup is not None and sup.relation == "inside" and sup.target in world.bodies:
+        # in a box or a drawer: the side facing its middle, where the fingers have room
+        clo, chi = world.shell(sup.target)
+        bx, by = (clo[0] + chi[0]) / 2, (clo[1] + chi[1]) / 2
+        inner = (clo[0] + 0.012, clo[1] + 0.012, chi[0] - 0.012, chi[1] - 0.012, chi[2])
+    cands = []
+    for pinch in shape.pinches:
+        c, _ = p.multiplyTransforms(pos, orn, pinch.point, (0, 0, 0, 1))
+        cands.append((math.dist(c[:2], (bx, by)), c, pinch))
+    cands.sort(key=lambda t: t[0])
+    # the hand (21 cm along the fingers' closing line, 8 cm across) must come down clear of the
+    # things around that stand higher than the rim: the nearest candidate with room wins
+    tall = []
+    for n in world.bodies:
+        if n == node or world.kinds.get(n) not in ("item", "box", "container") or (sup and n == sup.target):
+            continue
+        olo, ohi = world.aabb(n)
+        tall.append((olo, ohi))
+    _, c, pinch = cands[0]
+    for _, cc, pc in cands:
+        a = yaw + pc.across
+        ux, uy = math.cos(a), math.sin(a)
+        corners = [(cc[0] + sa * 0.105 * ux - sb * 0.04 * uy, cc[1] + sa * 0.105 * uy + sb * 0.04 * ux)
+                   for sa in (-1, 1) for sb in (-1, 1)]
+        hx0, hx1 = min(q[0] for q in corners), max(q[0] for q in corners)
+        hy0, hy1 = min(q[1] for q in corners), max(q[1] for q in corners)
+        walls_ok = inner is None or cc[2] + 0.02 > inner[4] or (
+            hx0 > inner[0] and hy0 > inner[1] and hx1 < inner[2] and hy1 < inner[3])
+        if walls_ok and not any(ohi[2] > cc[2] + 0.02 and olo[0] < hx1 and ohi[0] > hx0 and olo[1] < hy1
+                                and ohi[1] > hy0 for olo, ohi in tall):
+            c, pinch = cc, pc
+            break
+    z = max(c[2] - 0.01, lo[2] + 0.02)
+    across = yaw + pinch.across
+    return (c[0], c[1], z), (across + math.pi / 2, across - math.pi / 2)
 
 
 def _yaws(world: World, node: str) -> tuple[float, ...]:
@@ -215,12 +270,24 @@ def pick(world: World, obj: str, source: str | None) -> list[Waypoint]:
                 Waypoint("gripper", "close", width=max(0.0, w - 0.004), attach=obj, touch=touch),
                 Waypoint("cartesian", "lift", pose=((c[0], c[1], z_enter), o), touch=touch),
                 Waypoint("cartesian", "retreat", pose=((c[0], out_y, z_enter), o), touch=touch)]
-    if world.kinds[obj] in ("box", "container"):
+    shape = world.shapes.get(obj)
+    if shape is not None and shape.grasp == "none":
+        raise SkillError("no_grasp", f"{obj} ({shape.name}): {shape.why}")
+    if shape is not None and shape.grasp in ("rim", "handle"):
+        point, yaws = _pinch_grasp(world, obj, shape)
+        opening, closed, contact = EAR_OPENING, 0.0, False
+    elif world.kinds[obj] in ("box", "container"):
         point, yaws = _ear_grasp(world, obj)
         opening, closed, contact = EAR_OPENING, 0.0, False
     else:
         point, opening, closed, contact = _top_grasp(world, obj)
         yaws = _yaws(world, obj)
+        sx, sy, _ = world.sizes[obj]
+        if shape is not None and shape.width is None and abs(sx - sy) > 0.005:
+            # the fingers close across the narrow side (along the body's y when it is the narrower)
+            body_yaw = p.getEulerFromQuaternion(world.pose(obj)[1])[2]
+            want = body_yaw if sy < sx else body_yaw + math.pi / 2
+            yaws = tuple(a for a in yaws if abs(math.sin(a - want)) < 0.1)
     # reaching into a box the hand must not touch its walls; lifting out, the object leaves its bottom
     down_touch = frozenset({obj}) if source is not None and world.kinds.get(source) in ("box", "container") else touch
     base = base_for_top(world, point, _furniture_of(world, obj))
@@ -371,7 +438,7 @@ def _slot(world: World, container: str, *, exposed: bool = False) -> tuple[float
     """The first container slot whose cell no content occupies (world x, y)."""
     lo, hi = world.shell(container)
     cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
-    slots = container_slots(container, world.kinds, world.sizes)
+    slots = container_slots(container, world.kinds, world.sizes, world.pitch.get(container, (0.085, 0.085)))
     contents = []
     for n in world.bodies:
         if n == container or world.kinds[n] != "item" or (world.grasp and world.grasp.node == n):
@@ -384,9 +451,15 @@ def _slot(world: World, container: str, *, exposed: bool = False) -> tuple[float
     if exposed:
         cab = world.graph.parent_of(container) or container
         y_max = world.shell(cab)[0][1] - 0.06
+    hx = hy = 0.025
+    if world.grasp is not None:  # the held thing's half footprint: a slot must hold it inside the walls
+        olo, ohi = world.aabb(world.grasp.node)
+        hx, hy = (ohi[0] - olo[0]) / 2, (ohi[1] - olo[1]) / 2
     for sx, sy in order:
         x, y = cx + sx, cy + sy
         if y > y_max:
+            continue
+        if x - hx < lo[0] + 0.012 or x + hx > hi[0] - 0.012 or y - hy < lo[1] + 0.012 or y + hy > hi[1] - 0.012:
             continue
         if all(abs(x - ox) > 0.06 or abs(y - oy) > 0.06 for ox, oy in contents):
             return x, y
@@ -472,6 +545,10 @@ def articulate(world: World, node: str, *, knob: bool, target: float) -> list[Wa
         blo, bhi = world.shell(node)
         centre = ((blo[0] + bhi[0]) / 2, (blo[1] + bhi[1]) / 2, pose[0][2])
         base = base_for_top(world, (pose[0][0], centre[1], pose[0][2]), _furniture_of(world, node))
+        # the lift high enough for the top of the tab's arc (a large lid's tab rises its length)
+        arc_top = bhi[2] + world.sizes[node][0] + 0.02
+        (bx, by, bz), byaw = base
+        base = ((bx, by, max(bz, arc_top - LID_REACH)), byaw)
         r = p.getMatrixFromQuaternion(pose[1])
         yaw = math.atan2(r[3], r[0])
         yaws = (yaw, yaw + math.pi)  # the tab is symmetric: either wrist turn

@@ -23,7 +23,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from gsr_sym.errors import a_noun
 from gsr_sym.scene_graph import SceneGraph
+from gsr_sym.sim import shapes as shape_lib
 from gsr_sym.sim import urdf
 from gsr_sym.sim.errors import SimError, require_sim
 
@@ -107,6 +109,9 @@ class World:
     sim_steps: int = 0
     home: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # positions after building
     grasp_lost: tuple[str, str] | None = None  # (cause, detail) of the last grasp that broke
+    shapes: dict[str, Any] = field(default_factory=dict)  # node -> its shape (gsr_sym.sim.shapes.Shape)
+    notes: list[str] = field(default_factory=list)        # where the physics departs from the scene file
+    pitch: dict[str, tuple[float, float]] = field(default_factory=dict)  # container -> its slot grid's pitch (x, y)
     _no_contact: int = 0
     _thinking: bool = False
     _tmp: Any = field(default=None, repr=False)
@@ -299,6 +304,13 @@ class World:
             cid = self.p.createConstraint(self.robot, EE_LINK, body, lk, self.p.JOINT_FIXED, [0, 0, 0], rp, [0, 0, 0],
                                           parentFrameOrientation=ro)
         self.p.changeConstraint(cid, maxForce=2 * MU * force, erp=0.8)  # what the two pads' friction can bear
+        if not point:
+            # the pads stay where the object stopped them (position control at the Panda's force
+            # limit): squeezing on past that would push the held thing against its constraint
+            for j in FINGERS:
+                self.p.setJointMotorControl2(self.robot, j, self.p.POSITION_CONTROL,
+                                             targetPosition=float(self.p.getJointState(self.robot, j)[0]),
+                                             force=FINGER_FORCE, maxVelocity=FINGER_SPEED)
         self.grasp = Grasp(node, body, cid, tuple(rp), tuple(ro), lk, point)  # type: ignore[arg-type]
         self.grasp_lost = None
         self._no_contact = 0
@@ -413,6 +425,18 @@ def _asset_of(node: Any) -> Any:
     return None
 
 
+def _category(taxes: list, node: Any) -> Any:
+    """The node's category in the first taxonomy that has it (GSR-Bench's, then the household
+    domain's, which LIBERO's imports use)."""
+    for k, tax in enumerate(taxes):
+        try:
+            return tax.get(node.category, where=f"node '{node.id}'")
+        except Exception:  # noqa: BLE001 - unknown here: the next taxonomy
+            if k == len(taxes) - 1:
+                raise
+    raise SimError(f"unknown category {node.category}", where=f"node '{node.id}'")
+
+
 def _kind(node: Any, category: Any, graph: SceneGraph) -> str:
     if node.category == "floor":
         return "floor"
@@ -421,6 +445,10 @@ def _kind(node: Any, category: Any, graph: SceneGraph) -> str:
     if graph.parent_of(node.id) is not None:
         return "part"  # a part without a physics model of its own (a lid node)
     if node.parts:
+        others = sorted({graph.node(p).category for p in node.parts} - {"drawer"})
+        if others:  # a caddy's compartments, a shelf's levels
+            raise SimError(f"no physics model for {a_noun(node.category)} with {', '.join(others)} parts",
+                           where=f"node '{node.id}'")
         return "cabinet"
     if category.kind == "appliance":
         return "appliance"
@@ -433,19 +461,31 @@ def _kind(node: Any, category: Any, graph: SceneGraph) -> str:
     return "item"
 
 
-def physics_size(node: Any, kind: str) -> tuple[float, float, float]:
-    """The size a node gets in the physics (see the module doc)."""
+def nominal_size(node: Any) -> tuple[float, float, float]:
+    """The node's size in the scene: its catalogue asset's, else its AABB's, else a default of its
+    category (:data:`gsr_sym.sim.shapes.DEFAULT_SIZES`), else 5 cm."""
     asset = _asset_of(node)
     if asset is not None:
-        size = asset.size
-    elif node.aabb is not None:
-        size = tuple(h - l for l, h in zip(node.aabb.min, node.aabb.max))
-    else:
-        size = (0.05, 0.05, 0.05)
-    sx, sy, sz = size
-    if kind == "item":
-        return (min(max(sx, ITEM_MIN), ITEM_MAX_XY), min(max(sy, ITEM_MIN), ITEM_MAX_XY),
-                min(max(sz, ITEM_MIN_Z), ITEM_MAX_Z))
+        return tuple(asset.size)  # type: ignore[return-value]
+    if node.aabb is not None:
+        return tuple(max(0.01, h - l) for l, h in zip(node.aabb.min, node.aabb.max))  # type: ignore[return-value]
+    return shape_lib.DEFAULT_SIZES.get(node.category, (0.05, 0.05, 0.05))
+
+
+def item_shape(node: Any, kind: str) -> Any:
+    """The shape of a graspable item or an open container (None for boxes, furniture, ...)."""
+    if kind == "item" or (kind == "container" and node.category in shape_lib.SHAPED_CONTAINERS):
+        return shape_lib.shape_for(node.category, nominal_size(node))
+    return None
+
+
+def physics_size(node: Any, kind: str) -> tuple[float, float, float]:
+    """The size a node gets in the physics (see the module doc): an item's or open container's
+    shape at its catalogue size; a lidded box 1.6x its nominal footprint; furniture as it is."""
+    sh = item_shape(node, kind)
+    if sh is not None:
+        return sh.size
+    sx, sy, sz = nominal_size(node)
     if kind in ("box", "container"):
         return (max(sx * BOX_SCALE, 0.2), max(sy * BOX_SCALE, 0.2), BOX_HEIGHT)
     return (sx, sy, sz)
@@ -471,7 +511,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
 
     from gsr_sym.resources import resolve_domain
 
-    tax = resolve_domain("gsr").taxonomy
+    taxes = [resolve_domain(d).taxonomy for d in ("gsr", "household")]  # GSR-Bench's, then LIBERO's imports'
     client = _connect(BulletClient, pybullet.GUI if gui else pybullet.DIRECT)
     p = client
     p.setAdditionalSearchPath(pybullet_data.getDataPath())
@@ -484,11 +524,14 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     kinds: dict[str, str] = {}
     cats = {}
     for n in graph.nodes:
-        cats[n.id] = tax.get(n.category, where=f"node '{n.id}'")
+        cats[n.id] = _category(taxes, n)
         kinds[n.id] = _kind(n, cats[n.id], graph)
     sizes = {n.id: physics_size(n, kinds[n.id]) for n in graph.nodes if kinds[n.id] not in ("floor", "drawer", "part")}
+    item_shapes = {n.id: item_shape(n, kinds[n.id]) for n in graph.nodes if kinds[n.id] in ("item", "container")}
     support = {e.source: (e.relation, e.target) for e in graph.edges if e.relation in ("ontop", "inside")}
     world = World(p, graph, -1, {}, {}, kinds, sizes, {}, {}, frozenset(), seed, _tmp=tmp)
+    world.shapes = {k: v for k, v in item_shapes.items() if v is not None}
+    _fit_contents(world, support)
 
     # the ground: the floor node where there is one
     ground = p.createMultiBody(0, p.createCollisionShape(p.GEOM_BOX, halfExtents=[3, 3, 0.005]),
@@ -556,7 +599,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
         else:
             k = slots.get(sup, 0)
             slots[sup] = k + 1
-            placed[nid] = _slot_pose(sup, k, placed, sizes, kinds, graph)
+            placed[nid] = _slot_pose(sup, k, placed, sizes, kinds, graph, world.pitch.get(sup, (SLOT, SLOT)))
     if pending:
         raise SimError("cannot lay out: " + ", ".join(pending))
 
@@ -574,8 +617,8 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
         if kind in ("furniture",):
             body = _solid(p, (sx, sy, sz), rgba, pos, mass=0.0) if node.category != "table" else _table(p, sizes[nid], rgba, pos)
             fixed.add(body)
-        elif kind == "item":
-            body = _solid(p, (sx, sy, sz), rgba, pos, mass=0.1)
+        elif nid in world.shapes:
+            body = shape_lib.make_body(p, world.shapes[nid], rgba, pos, orn, mass=0.1 if kind == "item" else 0.3)
             p.changeDynamics(body, -1, lateralFriction=MU)
         else:
             if kind in ("box", "container"):
@@ -589,7 +632,7 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
                                                   knob=cats[nid].switchable)
                 fixed_base = True
             else:
-                raise SimError(f"no physics model for a {node.category}", where=f"node '{nid}'")
+                raise SimError(f"no physics model for {a_noun(node.category)}", where=f"node '{nid}'")
             path = tmpdir / f"{nid}.urdf"
             path.write_text(text.replace("><", ">\n<"), encoding="utf-8")  # pybullet's reader chokes on long lines
             body = p.loadURDF(str(path), pos, orn, useFixedBase=fixed_base)
@@ -703,7 +746,7 @@ def _table(p: Any, size: tuple[float, float, float], rgba: tuple, pos: list[floa
 def footprint(nid: str, sizes: dict, kinds: dict) -> tuple[float, float]:
     sx, sy, _ = sizes[nid]
     extra = 0.08 if kinds[nid] == "box" else 0.0  # an open lid leans past the +y edge
-    ears = 2 * urdf.EAR_OUT if kinds[nid] in ("box", "container") else 0.0  # the carry handles
+    ears = 2 * urdf.EAR_OUT if kinds[nid] == "box" else 0.0  # the carry handles
     return sx + CLEARANCE + ears, sy + CLEARANCE + extra + ears
 
 
@@ -729,6 +772,36 @@ def _pack(things: list[str], sizes: dict, kinds: dict, width: float, depth: floa
     return out
 
 
+def _fit_contents(world: World, support: dict) -> None:
+    """Each container's slot pitch from its widest content (at least :data:`SLOT`); a box too
+    small for its contents at that pitch is widened, and the difference noted."""
+    contents: dict[str, list[str]] = {}
+    for nid, (rel, sup) in support.items():
+        if rel == "inside" and nid in world.sizes:
+            contents.setdefault(sup, []).append(nid)
+    for box, items in contents.items():
+        px = max(SLOT, max(world.sizes[n][0] for n in items) + 0.015)
+        py = max(SLOT, max(world.sizes[n][1] for n in items) + 0.015)
+        world.pitch[box] = (px, py)
+        if world.kinds.get(box) != "box":
+            continue
+        sx, sy, sz = world.sizes[box]
+        k = len(items)
+        # the squarest grid (a box stays square: it stands turned on the table)
+        side = min(max(nx * px, math.ceil(k / nx) * py) for nx in range(1, k + 1)) + 2 * urdf.WALL + 0.01
+        tall = max(world.sizes[n][2] for n in items) + 2 * urdf.WALL + 0.01
+        if tall > sz + 1e-9:  # a closed lid must clear its tallest content
+            world.notes.append(f"{box}: {sz * 100:.0f} cm tall in the physics, {tall * 100:.0f} cm to hold its "
+                               f"tallest content under the lid")
+            sz = tall
+            world.sizes[box] = (sx, sy, sz)
+        if side > min(sx, sy) + 1e-9:
+            nsx, nsy = max(sx, side), max(sy, side)
+            world.sizes[box] = (nsx, nsy, sz)
+            world.notes.append(f"{box}: widened from {sx * 100:.0f} x {sy * 100:.0f} cm to {nsx * 100:.0f} x "
+                               f"{nsy * 100:.0f} cm to hold its {len(items)} contents side by side")
+
+
 def _rests_on(node: str, furniture: str, support: dict) -> bool:
     seen = set()
     cur = node
@@ -742,30 +815,35 @@ def _rests_on(node: str, furniture: str, support: dict) -> bool:
 
 def _surface_size(things: list[str], sizes: dict, kinds: dict, sx: float, sy: float,
                   rng: random.Random) -> tuple[float, float]:
-    """The smallest widening of a furniture top (in 10 cm steps along x) that holds ``things``."""
-    w = sx
-    for _ in range(20):
-        if _pack(things, sizes, kinds, w, sy, random.Random(0)) is not None:
-            return w, sy
-        w += 0.1
-    return w, sy
+    """The smallest widening of a furniture top (in 10 cm steps along x, then deepened in 10 cm
+    steps when a thing is deeper than the top) that holds ``things``."""
+    for k in range(5):
+        d = sy + 0.1 * k
+        w = sx
+        for _ in range(20):
+            if _pack(things, sizes, kinds, w, d, random.Random(0)) is not None:
+                return w, d
+            w += 0.1
+    return sx + 2.0, sy
 
 
-def container_slots(container: str, kinds: dict, sizes: dict) -> list[tuple[float, float]]:
-    """Slot centres of a container relative to its centre (x, y), row by row."""
+def container_slots(container: str, kinds: dict, sizes: dict,
+                    pitch: tuple[float, float] = (SLOT, SLOT)) -> list[tuple[float, float]]:
+    """Slot centres of a container relative to its centre (x, y), row by row, ``pitch`` (x, y) apart."""
     if kinds[container] == "drawer":
         w = 0.5 - 2 * urdf.PANEL - 0.01 - 2 * urdf.WALL
         d = 0.45 - urdf.PANEL - 0.01 - 2 * urdf.WALL
     else:
         sx, sy, _ = sizes[container]
         w, d = sx - 2 * urdf.WALL, sy - 2 * urdf.WALL
-    nx, ny = max(1, int(w // SLOT)), max(1, int(d // SLOT))
-    return [((i - (nx - 1) / 2) * SLOT, (j - (ny - 1) / 2) * SLOT) for j in range(ny) for i in range(nx)]
+    px, py = pitch
+    nx, ny = max(1, int(w // px)), max(1, int(d // py))
+    return [((i - (nx - 1) / 2) * px, (j - (ny - 1) / 2) * py) for j in range(ny) for i in range(nx)]
 
 
 def _slot_pose(container: str, k: int, placed: dict, sizes: dict, kinds: dict,
-               graph: SceneGraph) -> tuple[float, float, float, float]:
-    slots = container_slots(container, kinds, sizes)
+               graph: SceneGraph, pitch: tuple[float, float] = (SLOT, SLOT)) -> tuple[float, float, float, float]:
+    slots = container_slots(container, kinds, sizes, pitch)
     if k >= len(slots):
         raise SimError(f"more than {len(slots)} things inside {container}", where=f"node '{container}'")
     sx_, sy_ = slots[k]
