@@ -125,6 +125,9 @@ def test_a_failed_waypoint_names_its_cause(world):
     # nothing can go inside the held cube; the engine says why instead of raising
     log = eng.execute("open", ("blue_cube_1", "blue_cube_1"))
     assert not log.success and log.cause == "no_skill" and "no lid" in log.waypoints[0].detail
+    # a verb the domain may gain (BEHAVIOR's skills) with no meta-skill here: refused, not raised
+    log = eng.execute("fold", ("blue_cube_1",))
+    assert not log.success and log.cause == "no_skill" and "no meta-skill" in log.waypoints[0].detail
 
 
 def test_drawers_and_lids_are_opened_by_the_arm():
