@@ -11,7 +11,8 @@ Earlier bars (issue 9):
   - median wall time per pick-and-place <= 1 s on this machine; the cost of one collision check
     and of one IK solve (null-space call + refinement + FK check) are reported.
 
-Run: .venv/bin/python benchmarks/bench_sim_skills.py [--pick-place 100] [--articulated 40] [--out results/sim-skills]
+Run: .venv/bin/python benchmarks/bench_sim_skills.py [--shapes 2] [--pick-place 100] [--articulated 40] [--out results/sim-skills]
+(each trial is appended to <out>/trials.jsonl as it ends; skills.md and skills.json at the end)
 """
 
 from __future__ import annotations
@@ -209,12 +210,22 @@ def main() -> int:
     args = ap.parse_args()
 
     t0 = time.perf_counter()
-    pp = [pick_place_trial(k) for k in range(args.pick_place)]
-    drawers = [articulated_trial("drawer", k) for k in range(args.articulated)]
-    lids = [articulated_trial("lid", k) for k in range(args.articulated)]
-    doors = [articulated_trial("door", k) for k in range(args.appliances)]
-    switches = [articulated_trial("switch", k) for k in range(args.appliances)]
-    shaped = [shape_trial(a, k) for a in shape_assets() for k in range(args.shapes)]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    log = open(out / "trials.jsonl", "w", encoding="utf-8")  # each trial as it ends (a long run can be read early)
+
+    def logged(group: str, r: dict) -> dict:
+        log.write(json.dumps({"group": group} | {k: v for k, v in r.items() if k != "stats"}) + "\n")
+        log.flush()
+        return r
+
+    shaped = [logged("shape", shape_trial(a, k)) for k in range(args.shapes) for a in shape_assets()]
+    drawers = [logged("drawer", articulated_trial("drawer", k)) for k in range(args.articulated)]
+    lids = [logged("lid", articulated_trial("lid", k)) for k in range(args.articulated)]
+    pp = [logged("pick_place", pick_place_trial(k)) for k in range(args.pick_place)]
+    doors = [logged("door", articulated_trial("door", k)) for k in range(args.appliances)]
+    switches = [logged("switch", articulated_trial("switch", k)) for k in range(args.appliances)]
+    log.close()
     wall = time.perf_counter() - t0
     rate = lambda rs: sum(r["ok"] for r in rs) / len(rs) if rs else 0.0  # noqa: E731
     med = statistics.median(r["seconds"] for r in pp) if pp else float("nan")
@@ -267,8 +278,6 @@ def main() -> int:
     if fails:
         lines += ["Failures:", ""] + [f"- {json.dumps({k: v for k, v in r.items() if k != 'stats'})}" for r in fails]
     text = "\n".join(lines) + "\n"
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     (out / "skills.md").write_text(text, encoding="utf-8")
     (out / "skills.json").write_text(json.dumps({"pick_place": pp, "drawers": drawers, "lids": lids, "doors": doors,
                                                  "switches": switches, "shapes": shaped}, indent=1) + "\n",

@@ -10,9 +10,10 @@ Waypoint kinds:
   axis while the hand keeps its grasp on the handle.
 
 Grasps: top-down for things on surfaces and in boxes (symmetric yaws, the one with a valid IK and
-the least wrist rotation wins), from the front (-y) for drawers and appliance doors.  Things wider
-than the Panda's 8 cm opening (boxes) are held by a top contact grasp: the closed fingertips touch
-the lid and the fixed constraint holds the box, as a suction cup would.
+the least wrist rotation wins; a bottle at its neck), from the front (-y) for drawers and appliance
+doors.  Things wider than the Panda's 8 cm opening are pinched at a wall: a box at one of its carry
+tabs, a bowl, mug, plate, tray or basket at its rim, a pan at its handle (gsr_sym.sim.shapes); what
+has none (a cutting board) fails ``no_grasp``.
 """
 
 from __future__ import annotations

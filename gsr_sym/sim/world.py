@@ -7,8 +7,10 @@ Layout (the physics re-places the graph, keeping its structure; docs/physics.md)
 - things on a furniture surface are packed in rows on it, with room for the fingers between them
   (seeded shuffle of their order); stacks go straight up; contents sit in grid slots of their
   container's free volume; drawers and lids start at the graph's open/closed state;
-- graspable items are scale models that fit the Panda's 8 cm opening (at most 5 cm across, 8 cm
-  tall); boxes are 1.6x their nominal footprint so nine items fit; furniture keeps its size.
+- graspable items and open containers are their shapes at the catalogue's sizes
+  (:mod:`gsr_sym.sim.shapes`); boxes are 1.6x their nominal footprint, widened and heightened where
+  their contents need it (``World.notes`` says so); furniture keeps its size.  The scene file's
+  poses and AABBs are not used.
 
 The Panda stands on an invisible mobile base that :meth:`World.set_base` moves between actions.
 """
