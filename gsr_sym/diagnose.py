@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gsr_sym.compile import Problem
+from gsr_sym.errors import a_noun as _a
 from gsr_sym.pddl.domain import Atom, Schema
 from gsr_sym.pddl.formula import All, Any_, Const, Ground, Lit
 
@@ -201,7 +202,7 @@ class _Words:
 
     def a(self, pddl: str) -> str:
         c = self.cat(pddl)
-        return f"{self.name(pddl)} (a {c.name})" if c is not None else self.name(pddl)
+        return f"{self.name(pddl)} ({_a(c.name)})" if c is not None else self.name(pddl)
 
     def lit(self, atom: Atom, positive: bool = True) -> str:
         text = f"({' '.join([atom[0], *(self.name(x) for x in atom[1:])])})"
@@ -214,24 +215,40 @@ class _Words:
         c = [self.cat(x) for x in args]
         cn = [x.name if x is not None else "thing" for x in c]
         if pred == "support":
-            return f"{n[0]} is a {cn[0]}; nothing can be put on it"
+            return f"{n[0]} is {_a(cn[0])}; nothing can be put on it"
         if pred == "container":
-            return f"{n[0]} is a {cn[0]}; nothing can be put inside it"
+            return f"{n[0]} is {_a(cn[0])}; nothing can be put inside it"
         if pred == "openable":
-            return f"{n[0]} is a {cn[0]}, which has no lid, door or drawer to open or close"
+            return f"{n[0]} is {_a(cn[0])}, which has no lid, door or drawer to open or close"
         if pred == "switchable":
-            return f"{n[0]} is a {cn[0]}, which cannot be turned on or off"
+            return f"{n[0]} is {_a(cn[0])}, which cannot be turned on or off"
         if pred == "fits":
             if c[0] is not None and c[1] is not None and c[1].holds:
-                return (f"{n[0]} (a {cn[0]}, size {c[0].size}) does not fit inside {n[1]} (a {cn[1]}, which holds "
+                return (f"{n[0]} ({_a(cn[0])}, size {c[0].size}) does not fit inside {n[1]} ({_a(cn[1])}, which holds "
                         f"things up to size {c[1].holds})")
-            return f"{n[0]} (a {cn[0]}) does not fit inside {n[1]} (a {cn[1]})"
+            return f"{n[0]} ({_a(cn[0])}) does not fit inside {n[1]} ({_a(cn[1])})"
         if pred == "bears":
-            return (f"{n[1]} (a {cn[1]}) is bigger than {n[0]} (a {cn[0]}), which bears only things no bigger "
+            return (f"{n[1]} ({_a(cn[1])}) is bigger than {n[0]} ({_a(cn[0])}), which bears only things no bigger "
                     "than itself")
         if pred in ("uncounted", "inner-uncounted"):
-            return f"{n[0]} (a {cn[0]}) counts what it holds"
+            return f"{n[0]} ({_a(cn[0])}) counts what it holds"
+        if pred in _STATIC_WORDS:  # household: what BEHAVIOR's knowledge base says a thing does
+            return _STATIC_WORDS[pred].format(*n, a=f"{n[0]} is {_a(cn[0])}")
         return f"{self.lit(atom)} is false and no action changes it"
+
+
+#: household statics (substances, heat, cloth, fixing) that do not hold, as sentences
+_STATIC_WORDS = {"foldable": "{a}, which is no cloth: nothing folds or unfolds it",
+                 "removes": "{a}, which does not clean {1} off things",
+                 "removes-soaked": "{a}, which does not clean {1} off things when soaked with {2}",
+                 "absorbs": "{a}, which soaks nothing up", "insource": "{a}, which gives no {1}",
+                 "flows": "{0} gives nothing unless it is turned on",
+                 "cookable": "{a}, which cannot be cooked", "freezable": "{a}, which cannot be frozen",
+                 "heats-on": "{a}, which heats nothing on it", "heats-in": "{a}, which heats nothing inside it",
+                 "heats-shut": "{a}, which heats nothing inside it", "cools-in": "{a}, which cools nothing inside it",
+                 "cools-shut": "{a}, which cools nothing inside it",
+                 "attachable": "{a}, which attaches to nothing", "drapeable": "{a}, which cannot be draped",
+                 "cooks-into": "{0} does not cook into {1}"}
 
 
 def _bind(schema: Schema, eff: Atom, goal: Atom) -> dict[str, str] | None:
@@ -268,7 +285,7 @@ def _why_unreached(problem: Problem, atom: Atom, reached: set[Atom], w: _Words) 
                 x, v = bad[0]
                 t = ptype[x]
                 c = w.cat(v)
-                reasons.append(f"{w.name(v)} is a {c.name if c is not None else problem.objects.get(v)}, which "
+                reasons.append(f"{w.name(v)} is {_a(str(c.name if c is not None else problem.objects.get(v)))}, which "
                                + ("is fixed: it cannot be picked up" if t == "movable" else f"is no {t}"))
                 continue
             ptypes_ok.append((s, env))
@@ -391,13 +408,13 @@ def _capacity(problem: Problem, g: Ground, w: _Words, ok=lambda x: True) -> list
         if cap and len(things) > cap:
             out.append(Finding(f"(ontop … {w.name(s)})", "capacity",
                                f"the goal puts {len(things)} things on {w.name(s)} ({', '.join(w.name(t) for t in things)}), "
-                               f"and a {cat.name} holds {cap}"))
+                               f"and {_a(cat.name)} holds {cap}"))
     for ctr, things in sorted(inn.items()):
         cat = w.cat(ctr)
         cap = cat.inside_capacity if cat is not None else None
         if cap and len(things) > cap:
             out.append(Finding(f"(inside … {w.name(ctr)})", "capacity",
-                               f"the goal puts {len(things)} things inside {w.name(ctr)}, and a {cat.name} holds {cap}"))
+                               f"the goal puts {len(things)} things inside {w.name(ctr)}, and {_a(cat.name)} holds {cap}"))
     # one place at a time: what each conjunct forces of a thing's place (a set of (relation, target)),
     # intersected over the conjuncts
     forced: dict[str, tuple[set[tuple[str, str]], Ground]] = {}

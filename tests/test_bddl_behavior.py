@@ -90,18 +90,18 @@ def test_the_imported_task_plans_and_verifies():
 
 
 WEAK = STORE.replace("(ontop ?money.n.01_1 ?checkout.n.03_1)",
-                     "(ontop ?money.n.01_1 ?checkout.n.03_1) (cooked ?money.n.01_1)")
-EMPTY = STORE.split("(:goal")[0] + "(:goal (and (not (covered ?floor.n.01_1 ?dust.n.01_1)) (sliced ?money.n.01_1))))"
+                     "(ontop ?money.n.01_1 ?checkout.n.03_1) (broken ?money.n.01_1)")
+EMPTY = STORE.split("(:goal")[0] + "(:goal (and (touching ?floor.n.01_1 ?money.n.01_1) (sliced ?money.n.01_1))))"
 
 
 def test_a_weakened_goal_is_refused_unless_asked_and_then_says_so(tmp_path, capsys):
     with pytest.raises(WeakenedGoal) as exc:
         _task(WEAK)
-    assert "(cooked ?money.n.01_1) (store.bddl:" in str(exc.value) and "unknown predicates: cooked" in str(exc.value)
+    assert "(broken ?money.n.01_1) (store.bddl:" in str(exc.value) and "unknown predicates: broken" in str(exc.value)
     im = _task(WEAK, allow_weakened=True)
-    assert im.weakened and "cooked" not in im.goal
+    assert im.weakened and "broken" not in im.goal
     assert "weakened" in im.plan_dict("s.json")["description"] and im.report_dict()["weakened"]
-    assert [d.what for d in im.dropped if d.goal] == ["(cooked ?money.n.01_1)"]
+    assert [d.what for d in im.dropped if d.goal] == ["(broken ?money.n.01_1)"]
     src = tmp_path / "weak.bddl"
     src.write_text(WEAK)
     assert import_main([str(src)]) == 2
@@ -115,7 +115,7 @@ def test_a_weakened_goal_is_refused_unless_asked_and_then_says_so(tmp_path, caps
 def test_a_goal_emptied_by_the_import_is_refused_even_when_allowed(tmp_path, capsys):
     for allow in (False, True):
         with pytest.raises(WeakenedGoal, match=r"keeps nothing the household domain can say \(unknown predicates: "
-                                               r"covered, sliced\)") as exc:
+                                               r"sliced\)") as exc:
             _task(EMPTY, allow_weakened=allow)
         assert exc.value.empty
     src = tmp_path / "empty.bddl"
@@ -207,7 +207,8 @@ def test_folded_is_kept_as_written_and_said_unreachable():
     im = _task(text)
     assert im.goal == "(folded money_n_01_1)" and not im.weakened
     d = diagnose(compile_graph(im.graph, "household", goal=im.goal))
-    assert d.unreachable and "(folded money_n_01_1) is false at the start and no action changes it" in d.message
+    # fold is a skill for cloth (BEHAVIOR's cloth ability): money is none, and the diagnosis says so
+    assert d.unreachable and "(folded money_n_01_1): money_n_01_1 is a thing, which is no cloth" in d.message
     im = _task(text.replace("(ontop money.n.01_1 lawn.n.01_1)", "(ontop money.n.01_1 lawn.n.01_1) (folded money.n.01_1)"))
     assert "folded" in {n["id"]: n for n in im.scene["nodes"]}["money_n_01_1"]["states"]
 

@@ -49,7 +49,7 @@ def test_the_behavior_suite_runs_the_activities_with_libero_tables(tmp_path, cap
 
         pytest.skip("needs BEHAVIOR's BDDL library (pip install bddl)")
     folder = tmp_path / "acts"
-    for name in ("bag_groceries", "boil_water"):   # one imports as written, one is refused (filled, real)
+    for name in ("bag_groceries", "fixing_broken_chair"):   # one imports as written, one is refused (broken)
         src = next(f for f in activity_files() if f.parent.name == name)
         (folder / name).mkdir(parents=True)
         shutil.copy(src, folder / name / "problem0.bddl")
@@ -59,7 +59,7 @@ def test_the_behavior_suite_runs_the_activities_with_libero_tables(tmp_path, cap
     assert rc == 0 and "| level | noise | TP | success | mean steps | episodes |" in text
     assert "| BEHAVIOR | 0 | 1.000 | 1.000 |" in text and "1 activity not a task (empty 1" in text
     refused = json.loads((out / "refused.json").read_text())
-    assert [r["kind"] for r in refused] == ["empty"] and "unknown predicates: filled, real" in refused[0]["why"]
+    assert [r["kind"] for r in refused] == ["empty"] and "unknown predicates: broken" in refused[0]["why"]
     episode = json.loads((out / "episodes.jsonl").read_text().splitlines()[0])
     assert episode["task"] == "behavior-bag_groceries-0"
     from gsr_sym.tasks.behavior import instance_seed

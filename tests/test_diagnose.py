@@ -122,5 +122,6 @@ def test_a_fixed_state_the_start_lacks_is_named():
     g = scene_graph.from_dict({"nodes": [{"id": "table", "category": "table"}, {"id": "towel_1", "category": "towel"}],
                                "edges": [["towel_1", "ontop", "table"]]})
     d = diagnose(compile_graph(g, "household", goal="(and (folded towel_1) (ontop towel_1 table))"))
-    assert d.unreachable and d.message == ("the goal cannot be reached: (folded towel_1): (folded towel_1) is false "
-                                           "at the start and no action changes it")
+    # fold exists (household, for cloth): a towel that the scene does not call cloth is named as the block
+    assert d.unreachable and d.message == ("the goal cannot be reached: (folded towel_1): towel_1 is a towel, which "
+                                           "is no cloth: nothing folds or unfolds it")
