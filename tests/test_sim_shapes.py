@@ -69,3 +69,33 @@ def test_a_box_too_small_for_its_contents_is_widened_and_reported():
         g = extract(w)
         inside = [e.source for e in g.edges if e.relation == "inside" and e.target == "yellow_box"]
         assert len(inside) == 7 and "closed" in g.node("yellow_box").states
+
+
+def _on_table(cubes: dict[str, tuple[float, float]]):
+    nodes = [{"id": "table", "category": "table", "attributes": {"asset": "table"},
+              "aabb": {"min": [-0.6, -0.4, 0.0], "max": [0.6, 0.4, 0.75]}}]
+    edges = []
+    for nid, (x, y) in cubes.items():
+        n = _node(nid, "cube_red")
+        n["aabb"] = {"min": [x - 0.025, y - 0.025, 0.75], "max": [x + 0.025, y + 0.025, 0.80]}
+        nodes.append(n)
+        edges.append([nid, "ontop", "table"])
+    return from_dict({"nodes": nodes, "edges": edges})
+
+
+def test_the_scene_files_own_places_are_used_when_they_do_not_collide():
+    spots = {"cube_1": (-0.3, 0.1), "cube_2": (0.25, -0.2)}
+    with build(_on_table(spots), seed=0) as w:
+        assert w.notes == []
+        t, _ = w.pose("table")
+        for nid, (x, y) in spots.items():
+            pos, _ = w.pose(nid)
+            assert abs(pos[0] - t[0] - x) < 0.01 and abs(pos[1] - t[1] - y) < 0.01, (nid, pos)
+
+
+def test_colliding_places_are_reported_and_laid_out_apart():
+    with build(_on_table({"cube_1": (0.0, 0.0), "cube_2": (0.02, 0.0)}), seed=0) as w:
+        assert any("cube_1 and cube_2" in n and "into each other" in n for n in w.notes), w.notes
+        a, b = w.aabb("cube_1"), w.aabb("cube_2")
+        assert a[1][0] <= b[0][0] + 1e-3 or b[1][0] <= a[0][0] + 1e-3 or a[1][1] <= b[0][1] + 1e-3 \
+            or b[1][1] <= a[0][1] + 1e-3  # apart in the physics

@@ -4,13 +4,13 @@ Layout (the physics re-places the graph, keeping its structure; docs/physics.md)
 
 - the table stands at the origin (widened where its top-level things need more room); a cabinet
   stands at ``x = table edge + 0.55``, facing -y; other furniture further along +x;
-- things on a furniture surface are packed in rows on it, with room for the fingers between them
-  (seeded shuffle of their order); stacks go straight up; contents sit in grid slots of their
+- things on a furniture surface stand at the scene file's places (AABB centres) when all have
+  one, on the top and apart at their physics sizes; else they are packed in rows on it, with room
+  for the fingers between them (seeded shuffle of their order) and a note says why; stacks go straight up; contents sit in grid slots of their
   container's free volume; drawers and lids start at the graph's open/closed state;
 - graspable items and open containers are their shapes at the catalogue's sizes
   (:mod:`gsr_sym.sim.shapes`); boxes are 1.6x their nominal footprint, widened and heightened where
-  their contents need it (``World.notes`` says so); furniture keeps its size.  The scene file's
-  poses and AABBs are not used.
+  their contents need it (``World.notes`` says so); furniture keeps its size.
 
 The Panda stands on an invisible mobile base that :meth:`World.set_base` moves between actions.
 """
@@ -573,7 +573,11 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
             continue
         fx, fy, fz, _ = placed[fid]
         fsx, fsy, fsz = sizes[fid]
-        spots = _pack(things, sizes, kinds, fsx, fsy, rng)
+        spots, note = _scene_spots(things, graph, fid, sizes, kinds, fsx, fsy)
+        if note:
+            world.notes.append(note)
+        if spots is None:
+            spots = _pack(things, sizes, kinds, fsx, fsy, rng)
         if spots is None:
             raise SimError(f"the things on {fid} do not fit on it", where=f"node '{fid}'")
         for nid, (x, y) in spots.items():
@@ -772,6 +776,36 @@ def _pack(things: list[str], sizes: dict, kinds: dict, width: float, depth: floa
         x += fx
         row_h = max(row_h, fy)
     return out
+
+
+def _scene_spots(things: list[str], graph: SceneGraph, fid: str, sizes: dict, kinds: dict, width: float,
+                 depth: float) -> tuple[dict[str, tuple[float, float]] | None, str | None]:
+    """The scene file's own places of the things on a furniture top (their AABB centres relative
+    to the top's), when every one has an AABB, each lies on the top and none overlaps another at
+    its physics size; else None and, when they were given, a note saying why they were not used."""
+    top = graph.node(fid).aabb
+    boxes = [graph.node(n).aabb for n in things]
+    if top is None or any(b is None for b in boxes):
+        return None, None
+    cx, cy = (top.min[0] + top.max[0]) / 2, (top.min[1] + top.max[1]) / 2
+    spots: dict[str, tuple[float, float]] = {}
+    half: dict[str, tuple[float, float]] = {}
+    for n, b in zip(things, boxes):
+        fx, fy = footprint(n, sizes, kinds)
+        hx, hy = (fx - CLEARANCE) / 2 + 0.005, (fy - CLEARANCE) / 2 + 0.005
+        x, y = (b.min[0] + b.max[0]) / 2 - cx, (b.min[1] + b.max[1]) / 2 - cy  # type: ignore[union-attr]
+        if abs(x) + hx > width / 2 - 0.01 or abs(y) + hy > depth / 2 - 0.01:
+            return None, f"{fid}: the scene puts {n} over its edge at the physics size; laid out in rows instead"
+        spots[n], half[n] = (x, y), (hx, hy)
+    names = list(spots)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            ox = half[a][0] + half[b][0] - abs(spots[a][0] - spots[b][0])
+            oy = half[a][1] + half[b][1] - abs(spots[a][1] - spots[b][1])
+            if ox > 0 and oy > 0:
+                return None, (f"{fid}: the scene's poses put {a} and {b} {min(ox, oy) * 1000:.0f} mm into each "
+                              "other at their physics sizes; laid out in rows instead")
+    return spots, None
 
 
 def _fit_contents(world: World, support: dict) -> None:
