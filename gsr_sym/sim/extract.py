@@ -96,7 +96,11 @@ def extract(world: World, thresholds: Thresholds = DEFAULT) -> SceneGraph:
         for c in containers:
             if c == a or world.bodies[c] == world.bodies[a]:
                 continue
-            ioa = _overlap(lo, hi, *shells[c]) / vol if vol > 0 else 0.0
+            slo, shi = shells[c]
+            if slo[2] - 0.01 <= lo[2] < shi[2] - 0.02 and hi[2] > shi[2]:
+                # standing in it and taller than its walls (a bottle in a box): the walls' column counts
+                shi = (shi[0], shi[1], hi[2])
+            ioa = _overlap(lo, hi, slo, shi) / vol if vol > 0 else 0.0
             if ioa > best_ioa:
                 best, best_ioa = c, ioa
         if best is not None:
