@@ -99,3 +99,20 @@ def test_colliding_places_are_reported_and_laid_out_apart():
         a, b = w.aabb("cube_1"), w.aabb("cube_2")
         assert a[1][0] <= b[0][0] + 1e-3 or b[1][0] <= a[0][0] + 1e-3 or a[1][1] <= b[0][1] + 1e-3 \
             or b[1][1] <= a[0][1] + 1e-3  # apart in the physics
+
+
+def test_parts_with_no_physics_model_are_refused_and_counted_as_no_model():
+    from gsr_sym.bench.runner import Episode, physics_summary
+    from gsr_sym.sim.errors import SimError
+
+    graph = from_dict({"nodes": [{"id": "table", "category": "table"},
+                                 {"id": "caddy_1", "category": "caddy", "parts": ["caddy_1_left"]},
+                                 {"id": "caddy_1_left", "category": "compartment"}],
+                       "edges": [["caddy_1", "ontop", "table"]]})
+    with pytest.raises(SimError, match="no physics model for a caddy with compartment parts"):
+        build(graph, seed=0)
+    ep = Episode("libero-long-09", "libero-long", 0, 0.0, "planner", 0.0, False, 0, False, None,
+                 ({"physics_error": "node 'caddy_1': no physics model"},))
+    s = physics_summary([ep])
+    assert s["cells"]["libero-long"]["not_built"] == 1 and s["cells"]["libero-long"]["agreement"] is None
+    assert s["causes"]["no_model"]["count"] == 1

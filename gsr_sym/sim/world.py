@@ -521,6 +521,18 @@ def build(graph: SceneGraph, *, seed: int = 0, settle_steps: int = 240, gui: boo
     p.setTimeStep(TIME_STEP)
     p.setPhysicsEngineParameter(numSolverIterations=60, deterministicOverlappingPairs=1)
     tmp = tempfile.TemporaryDirectory(prefix="gsr-sim-")
+    try:
+        return _populate(p, tmp, graph, seed, settle_steps, taxes)
+    except BaseException:  # a scene the physics cannot build: free the client and the URDF folder
+        try:
+            p.disconnect()
+        finally:
+            tmp.cleanup()
+        raise
+
+
+def _populate(p: Any, tmp: Any, graph: SceneGraph, seed: int, settle_steps: int, taxes: list) -> World:
+    """Lay ``graph`` out and create its bodies and the robot in the connected client ``p``."""
     rng = random.Random(f"gsr-sim/{seed}")
 
     kinds: dict[str, str] = {}
