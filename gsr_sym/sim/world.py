@@ -62,6 +62,7 @@ PINCH_FORCE = 3.0      # N per finger: the light pinch of a lid's tab (it turns 
 SLIP_DIST = 0.015      # m: a held object this far from its grasp pose (at the pads) has slipped
 SLIP_TURN = 0.2        # rad: ... or turned this far in the fingers
 LOST_STEPS = 12        # steps without two-finger contact before a grasp is lost
+GRIP_GAP = 0.002       # m: a held thing within this of a pad is in contact with it
 
 
 @dataclass(frozen=True, slots=True)
@@ -260,10 +261,16 @@ class World:
                 break
 
     def finger_contacts(self, body: int, link: int | None = None) -> tuple[bool, bool]:
-        """Whether each finger touches ``body`` (``link`` of it)."""
+        """Whether each finger touches ``body`` (``link`` of it); for the held thing, whose contact
+        with the pads is the grasp's, whether each pad is within ``GRIP_GAP`` of it."""
+        g = self.grasp
+        held = g is not None and not g.point and g.link < 0 and body == g.body
         out = []
         for f in FINGERS:
-            cps = self.p.getContactPoints(bodyA=self.robot, bodyB=body, linkIndexA=f)
+            if held:
+                cps = self.p.getClosestPoints(self.robot, body, GRIP_GAP, linkIndexA=f)
+            else:
+                cps = self.p.getContactPoints(bodyA=self.robot, bodyB=body, linkIndexA=f)
             out.append(any(link is None or c[4] == link for c in cps))
         return out[0], out[1]
 
@@ -313,6 +320,12 @@ class World:
                 self.p.setJointMotorControl2(self.robot, j, self.p.POSITION_CONTROL,
                                              targetPosition=float(self.p.getJointState(self.robot, j)[0]),
                                              force=FINGER_FORCE, maxVelocity=FINGER_SPEED)
+        if not point and lk < 0:
+            # a held thing: the pads' contact is the constraint's (capped) grip, so the pads and the
+            # thing no longer collide (their contact impulses fought the constraint as the hand
+            # turned, a slip with no load); contact is then judged by distance (GRIP_GAP)
+            for f in FINGERS:
+                self.p.setCollisionFilterPair(self.robot, body, f, -1, 0)
         self.grasp = Grasp(node, body, cid, tuple(rp), tuple(ro), lk, point)  # type: ignore[arg-type]
         self.grasp_lost = None
         self._no_contact = 0
@@ -323,6 +336,9 @@ class World:
         if g is None:
             return None
         self.p.removeConstraint(g.constraint)
+        if not g.point and g.link < 0:
+            for f in FINGERS:
+                self.p.setCollisionFilterPair(self.robot, g.body, f, -1, 1)
         self.grasp = None
         return g.node
 
