@@ -23,6 +23,7 @@ from gsr_sym.bddl.mapping import _SYNSET, BddlMap, Entry, load_map
 from gsr_sym.bddl.reader import BddlTask, Declared, Region
 from gsr_sym.bddl.sexpr import BddlError, Expr, Sym
 from gsr_sym.resources import DomainBundle, resolve_domain
+from gsr_sym.errors import a_noun
 from gsr_sym.scene_graph import ID_PATTERN, MAX_ID, SceneGraph
 
 #: Ground formulas a quantified goal may expand to (forn and forpairs grow combinatorially).
@@ -318,7 +319,7 @@ def _site(b: _Build, r: Region) -> None:
         b.dropped.append(Dropped(r.full_name, f"its target '{r.target}' is not a node", where))
         return
     if target.role != "object" or target.node not in b.entries:
-        raise BddlError(f"region '{r.name}': its target '{r.target}' is a {target.role} made from another region, "
+        raise BddlError(f"region '{r.name}': its target '{r.target}' is {a_noun(target.role)} made from another region, "
                         "not an object or fixture of the file", where=where)
     entry = b.entries[target.node]
     role = entry.site(r.name)
@@ -469,7 +470,7 @@ def _init(b: _Build, lit: Expr) -> None:
         cat = b.table.category(b.cats[x.node])
         ok = _has_state(b, cat, state)
         if not ok:
-            b.drop(b.task.echo(lit), f"{x.node} is a {cat.name}, which has no '{state}' state in the {_dname(b)} domain", lit)
+            b.drop(b.task.echo(lit), f"{x.node} is {a_noun(cat.name)}, which has no '{state}' state in the {_dname(b)} domain", lit)
             return
         states = b.nodes[x.node]["states"]
         pair = {"open": "closed", "closed": "open", "on": "off", "off": "on", "folded": "unfolded",
@@ -689,14 +690,14 @@ def _goal(b: _Build, e: Expr | Sym, env: dict[str, str], depth: int) -> Any:
             b.drop(b.task.echo(e), f"the {_dname(b)} domain has no folded state; the goal no longer asks for it", e)
             return None
         if not _has_state(b, cat, state):
-            b.impossible[atom] = (f"{x.node} is a {cat.name}, which is never {state} in the {_dname(b)} domain; "
+            b.impossible[atom] = (f"{x.node} is {a_noun(cat.name)}, which is never {state} in the {_dname(b)} domain; "
                                   "the negation holds whatever happens")
         return atom
     if head == "real" and len(names) == 1 and "real" in b.table.bundle.domain.predicates:
         x = _ref(b, names[0])
         if x is None or b.cats[x.node] != "substance":
             b.weakened = True
-            b.drop(b.task.echo(e), (f"{x.node} is a {b.cats[x.node]}: " if x is not None else "")
+            b.drop(b.task.echo(e), (f"{x.node} is {a_noun(b.cats[x.node])}: " if x is not None else "")
                    + f"only a substance (made by cooking what a container holds) is made real in the {_dname(b)} "
                    "domain; the goal no longer asks for it", e)
             return None
@@ -738,13 +739,13 @@ def _substance_pair(b: _Build, lit: Expr, args: list) -> tuple[str, str] | None:
         b.drop(b.task.echo(lit), "it names something that was dropped", lit)
         return None
     if b.cats[sub.node] != "substance":
-        b.drop(b.task.echo(lit), f"{sub.node} is a {b.cats[sub.node]}, not a substance", lit)
+        b.drop(b.task.echo(lit), f"{sub.node} is {a_noun(b.cats[sub.node])}, not a substance", lit)
         return None
     if x.role != "object" or b.cats[x.node] == "substance":
         b.drop(b.task.echo(lit), f"{x.node} is not a thing a substance can be on or in", lit)
         return None
     if (lit.head or "") in ("filled", "contains") and not b.table.category(b.cats[x.node]).container:
-        b.drop(b.task.echo(lit), f"{x.node} is a {b.cats[x.node]}, which holds nothing inside in the "
+        b.drop(b.task.echo(lit), f"{x.node} is {a_noun(b.cats[x.node])}, which holds nothing inside in the "
                f"{_dname(b)} domain", lit)
         return None
     return x.node, sub.node
@@ -758,7 +759,7 @@ def _fixing_pair(b: _Build, lit: Expr, args: list) -> tuple[str, str] | None:
         b.drop(b.task.echo(lit), "it names something that was dropped or is not an object", lit)
         return None
     if not b.table.category(b.cats[x.node]).movable:
-        b.drop(b.task.echo(lit), f"{x.node} is a {b.cats[x.node]}, which is fixed: nothing moves it to "
+        b.drop(b.task.echo(lit), f"{x.node} is {a_noun(b.cats[x.node])}, which is fixed: nothing moves it to "
                f"{y.node}", lit)
         return None
     return x.node, y.node
@@ -768,7 +769,7 @@ def _tools(b: _Build) -> None:
     """What each thing wipes off (BEHAVIOR's ``particleRemover``, read from the ``bddl`` package): node
     attributes ``removes`` (the scene's substances it always removes), ``removes_when`` (substance ->
     the substances it must be soaked with, any one) and ``absorbs`` (a remover can be soaked)."""
-    from gsr_sym.bddl.knowledge import knowledge, remover
+    from gsr_sym.bddl.knowledge import knowledge, remover, substance_kind
 
     kb = knowledge()
     if kb is not None and "foldable" in b.table.bundle.domain.predicates:
@@ -802,8 +803,13 @@ def _tools(b: _Build) -> None:
         attrs["absorbs"] = True
         removes: list[str] = []
         when: dict[str, list[str]] = {}
-        for sub_syn, need in conds.items():
-            for sid in by_synset.get(sub_syn, ()):
+        for sub_syn, sids in by_synset.items():
+            # the substance's own entry, else the remover's default for its kind (BEHAVIOR's
+            # default_visual/fluid/non_fluid_conditions); None: it cannot remove it
+            need = conds[sub_syn] if sub_syn in conds else conds.get(f"*{substance_kind(sub_syn)}")
+            if need is None:
+                continue
+            for sid in sids:
                 if not need:
                     removes.append(sid)
                 elif all(c == "saturated" for c, _ in need):

@@ -143,20 +143,41 @@ def params(synset: str) -> dict:
     return entry if isinstance(entry, dict) else {}
 
 
-def remover(synset: str) -> dict[str, tuple[tuple[str, str], ...]] | None:
-    """BEHAVIOR's ``particleRemover`` annotation of ``synset``: each substance synset it removes, with
-    the conditions (``(("saturated", "water.n.06"),)``: only while soaked with water; empty: always);
-    None when the synset removes nothing (or the package is not installed)."""
+def remover(synset: str) -> dict[str, tuple[tuple[str, str], ...] | None] | None:
+    """BEHAVIOR's ``particleRemover`` annotation of ``synset``: each substance synset it names, with the
+    conditions (``(("saturated", "water.n.06"),)``: only while soaked with water; empty: always; None: it
+    cannot remove that substance), and under the keys ``*visual``, ``*fluid``, ``*non_fluid`` its
+    defaults for the substances it does not name (by kind: a visual substance such as crumbs, a liquid,
+    any other physical substance); None when the synset removes nothing (or the package is not
+    installed)."""
     entry = _params().get(synset.lower())
     raw = entry.get("particleRemover") if isinstance(entry, dict) else None
     if not isinstance(raw, dict):
         return None
-    conditions = raw.get("conditions", raw)  # the file keeps the conditions at the top level
-    out: dict[str, tuple[tuple[str, str], ...]] = {}
-    for sub, conds in conditions.items():
+
+    def read(conds: object) -> tuple[tuple[str, str], ...] | None:
         if isinstance(conds, list) and all(isinstance(c, list) and len(c) == 2 for c in conds):
-            out[str(sub).lower()] = tuple((str(c[0]), str(c[1]).lower()) for c in conds)
+            return tuple((str(c[0]), str(c[1]).lower()) for c in conds)
+        return None
+
+    conditions = raw.get("conditions", raw)
+    out: dict[str, tuple[tuple[str, str], ...] | None] = {
+        str(sub).lower(): read(conds) for sub, conds in conditions.items() if isinstance(conds, (list, type(None)))}
+    for kind in ("visual", "fluid", "non_fluid"):
+        out[f"*{kind}"] = read(raw.get(f"default_{kind}_conditions"))
     return out
+
+
+def substance_kind(synset: str) -> str | None:
+    """``visual`` (dust, crumbs, a stain), ``fluid`` (a liquid) or ``non_fluid`` (another physical
+    substance): which default conditions of a remover apply to it; None for what is no substance."""
+    kb = knowledge()
+    syn = kb.get(synset) if kb is not None else None
+    if syn is None or not syn.substance:
+        return None
+    if "visualSubstance" in syn.abilities:
+        return "visual"
+    return "fluid" if "liquid" in syn.abilities else "non_fluid"
 
 
 def activity_files(problems: str = "problem0.bddl") -> list[Path]:
@@ -174,4 +195,4 @@ def lemma(synset: str) -> str:
     return head if sep else synset.lower()
 
 
-__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root", "params", "remover"]
+__all__ = ["Knowledge", "SUBSTANCE", "Synset", "activity_files", "knowledge", "lemma", "package_root", "params", "remover", "substance_kind"]
