@@ -307,3 +307,15 @@ def test_a_behavior_cleaning_task_imports_as_written_and_the_rag_comes_from_the_
     res = solve(p, "fast-downward", timeout=60)
     assert res.commands == ("pick rag_n_01_1", "clean dust_n_01_1 off plate_n_04_1")
     assert Verifier(p).verify([*res.commands, "END"]).success
+
+
+def test_a_remover_uses_its_default_conditions_for_the_substances_it_does_not_name():
+    from gsr_sym.bddl.knowledge import knowledge, remover, substance_kind
+
+    if knowledge() is None:
+        pytest.skip("BEHAVIOR's bddl package is not installed")
+    rag, apron = remover("rag.n.01"), remover("apron.n.01")
+    assert "crumb.n.03" not in rag and substance_kind("crumb.n.03") == "non_fluid" and rag["*non_fluid"] == ()
+    assert substance_kind("dust.n.01") == "visual" and substance_kind("water.n.06") == "fluid"
+    assert apron["dust.n.01"] is None and rag["mud.n.03"] == (("saturated", "water.n.06"),)
+    assert remover("apple.n.01") is None and substance_kind("apple.n.01") is None

@@ -147,8 +147,8 @@ def remover(synset: str) -> dict[str, tuple[tuple[str, str], ...] | None] | None
     """BEHAVIOR's ``particleRemover`` annotation of ``synset``: each substance synset it names, with the
     conditions (``(("saturated", "water.n.06"),)``: only while soaked with water; empty: always; None: it
     cannot remove that substance), and under the keys ``*visual``, ``*fluid``, ``*non_fluid`` its
-    defaults for the substances it does not name (by kind: a visual substance such as crumbs, a liquid,
-    any other physical substance); None when the synset removes nothing (or the package is not
+    defaults for the substances it does not name (by kind: a visual substance such as dust, a liquid,
+    any other physical substance such as crumbs); None when the synset removes nothing (or the package is not
     installed)."""
     entry = _params().get(synset.lower())
     raw = entry.get("particleRemover") if isinstance(entry, dict) else None
@@ -169,8 +169,8 @@ def remover(synset: str) -> dict[str, tuple[tuple[str, str], ...] | None] | None
 
 
 def substance_kind(synset: str) -> str | None:
-    """``visual`` (dust, crumbs, a stain), ``fluid`` (a liquid) or ``non_fluid`` (another physical
-    substance): which default conditions of a remover apply to it; None for what is no substance."""
+    """``visual`` (dust, a stain), ``fluid`` (a liquid) or ``non_fluid`` (another physical substance:
+    crumbs): which default conditions of a remover apply to it; None for what is no substance."""
     kb = knowledge()
     syn = kb.get(synset) if kb is not None else None
     if syn is None or not syn.substance:
