@@ -150,7 +150,9 @@
     ;; a substance that exists (BEHAVIOR's real: one in the future state is made by a transition) and
     ;; what a substance becomes cooked (cooks-into water cooked_water: BEHAVIOR's substance cooking)
     (real ?s - substance)
-    (cooks-into ?s - substance ?d - substance))
+    (cooks-into ?s - substance ?d - substance)
+    ;; a full c poured into x fills it: x is a graspable container no bigger than c (the sizes)
+    (pours-full ?c - physical ?x - physical))
 
   (:action pick
     :parameters (?o - movable ?s - physical)
@@ -321,6 +323,12 @@
     :parameters (?c - movable ?x - physical ?s - substance)
     :precondition (and (holding ?c) (contains ?c ?s) (opened ?c) (container ?x) (opened ?x))
     :effect (and (contains ?x ?s)))
+
+  ;; all of what fills the held container into one no bigger than it: that one is full too
+  (:action pour-full
+    :parameters (?c - movable ?x - physical ?s - substance)
+    :precondition (and (holding ?c) (filled ?c ?s) (opened ?c) (container ?x) (opened ?x) (pours-full ?c ?x))
+    :effect (and (filled ?x ?s) (contains ?x ?s)))
 
   ;; the held shaker or atomizer (a source of s: BEHAVIOR's particleApplier), or a container of s,
   ;; puts s on x

@@ -399,7 +399,7 @@ _STATIC_ADDS = frozenset({"zero", "succ", "positive", "room-for", "inner-within"
                           "switchable", "packable", "uncounted", "inner-uncounted", "has-color", "part-of", "guard",
                           "fits", "bears", "anchored", "beneath", "insource", "flows", "removes", "removes-soaked",
                           "absorbs", "foldable", "cookable", "freezable", "heats-on", "heats-in", "heats-shut",
-                          "cools-in", "cools-shut", "attachable", "drapeable", "cooks-into"})
+                          "cools-in", "cools-shut", "attachable", "drapeable", "cooks-into", "pours-full"})
 _FLUENT_ADDS = frozenset({"ontop", "inside", "level", "inner-level", "holding", "handempty", "apart", "uncontained",
                           "clear", "opened", "closed", "turned-on", "turned-off"})
 
@@ -770,6 +770,9 @@ def _substance_facts(b: _Build) -> None:
             raise CompileError(f"{sid} is {a_noun(cats[sid].name)}, not a substance", where=where)
         return ids[sid]
 
+    if "pours-full" in domain.predicates:  # a full container poured into one no bigger than it fills it
+        vessels = [(ids[n.id], c.size) for n in graph.nodes if (c := cats[n.id]).container and c.movable and c.size]
+        static.extend(("pours-full", c, x) for c, cs in vessels for x, xs in vessels if x != c and xs <= cs)
     fixing = "attached" in domain.predicates
     for e in graph.edges:
         pred = SUBSTANCE_PREDICATES.get(e.relation)
@@ -891,7 +894,7 @@ def _problem(b: _Build, name: str, instruction: str | None) -> Problem:
     if "covered" in domain.predicates:
         possible |= {"insource", "flows", "removes", "removes-soaked", "absorbs", "foldable", "cookable", "freezable",
                      "heats-on", "heats-in", "heats-shut", "cools-in", "cools-shut", "attachable", "drapeable",
-                     "cooks-into"}
+                     "cooks-into", "pours-full"}
     if possible <= sp and not (_FLUENT_ADDS & sp):
         # the usual domain: every atom put in `static` is of a static predicate, and of those put
         # in `fluent` only the fixed state words can be (no pass over every atom of a large scene);

@@ -294,6 +294,7 @@ _SUBSTANCE_COMMANDS = {"soak": "soak {s} in {x}", "soak-switched": "soak {s} in 
 
 
 def _verb_text() -> dict[str, str]:
+                       "pour-full": "pour {s} into {x}",
     from gsr_sym.actions import VERB_TEXT
 
     return VERB_TEXT

@@ -896,7 +896,7 @@ _SUBSTANCE_SCHEMAS = {
     "soak": (("soak", lambda o, x, s: (o, x, s)), ("soak-switched", lambda o, x, s: (o, x, s)),
              ("soak-in", lambda o, x, s: (o, x, s))),
     "fill": (("fill", lambda o, x, s: (o, x, s)), ("fill-switched", lambda o, x, s: (o, x, s))),
-    "pour": (("pour", lambda o, x, s: (o, x, s)),),
+    "pour": (("pour-full", lambda o, x, s: (o, x, s)), ("pour", lambda o, x, s: (o, x, s))),
     "apply": (("apply", lambda o, x, s: (o, x, s)), ("apply-poured", lambda o, x, s: (o, x, s))),
 }
 

@@ -30,9 +30,10 @@ def _kitchen(holding=None, extra_edges=()):
              ("steak_1", "food", {"cookable": True, "freezable": True}),
              ("fridge_1", "fridge", {"cold_source": "shut"}), ("wreath_1", "thing", {"attachable": True}),
              ("nail_1", "thing", {"attachable": True}), ("sheet_1", "towel", {"foldable": True, "drapeable": True}),
-             ("bed_1", "bed", {}), ("boiled_1", "substance", {})]
+             ("bed_1", "bed", {}), ("boiled_1", "substance", {}), ("mug_1", "vessel", {})]
     edges = [[x, "ontop", "counter_1"] for x in ("plate_1", "rag_1", "soap_bottle_1", "bucket_1", "shaker_1",
-                                                  "cloth_1", "pan_1", "steak_1", "wreath_1", "sheet_1")]
+                                                  "cloth_1", "pan_1", "steak_1", "wreath_1", "sheet_1",
+                                                  "mug_1")]
     edges += [["nail_1", "ontop", "bed_1"]]
     edges += [["plate_1", "covered", "dust_1"], ["plate_1", "covered", "stain_1"],
               ["soap_bottle_1", "filled", "soap_1"], ["soap_bottle_1", "holds", "soap_1"],
@@ -118,6 +119,14 @@ def test_wrong_substance_steps_say_why_in_scene_graph_words():
         Edge("bucket_1", "filled", "water_1"), Edge("bucket_1", "holds", "water_1")}
     r = v.step(filled.state, "pour into plate_1").report
     assert r.error is ErrorKind.AFFORDANCE and "plate_1 is a plate; nothing can be placed inside it" in r.message
+    # a full bucket fills the smaller mug; into the bigger (opened) soap bottle only some goes
+    r = v.step(filled.state, "pour into mug_1").report
+    assert r.action == "(pour-full bucket_1 mug_1 water_1)"
+    assert set(r.delta.added_edges) == {Edge("mug_1", "filled", "water_1"), Edge("mug_1", "holds", "water_1")}
+    opened = v.step(v.step(s0, "open soap_bottle_1").state, "pick bucket_1").state
+    r = v.step(v.step(opened, "fill from sink_1").state, "pour into soap_bottle_1").report
+    assert r.action == "(pour bucket_1 soap_bottle_1 water_1)" and r.delta.added_edges == (
+        Edge("soap_bottle_1", "holds", "water_1"),)
     assert v.step(s0, "fold cloth_1").report.valid
     r = v.step(s0, "fold plate_1").report
     assert r.error is ErrorKind.AFFORDANCE and "it cannot be folded" in r.message
@@ -198,7 +207,7 @@ def test_planners_plans_verify(planner, goal):
 #: The schemas a substance command can ground to, with the position of the command's object.
 VERB_SCHEMAS = {"clean": (("clean", 0), ("clean-soaked", 0)),
                 "soak": (("soak", 1), ("soak-switched", 1), ("soak-in", 1)),
-                "fill": (("fill", 1), ("fill-switched", 1)), "pour": (("pour", 1),),
+                "fill": (("fill", 1), ("fill-switched", 1)), "pour": (("pour-full", 1), ("pour", 1)),
                 "apply": (("apply", 1), ("apply-poured", 1)), "fold": (("fold", 0),), "unfold": (("unfold", 0),),
                 "cook": tuple((n, 0) for n in ("cook-on", "cook-in-vessel-on", "cook-on-vessel-on", "cook-in",
                                                "cook-in-in-vessel", "cook-in-on-vessel", "cook-shut",
