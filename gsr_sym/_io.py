@@ -36,8 +36,8 @@ _CHUNK = 1 << 20
 
 def max_bytes() -> int:
     """The size cap in force: ``GSR_SYM_MAX_BYTES`` when set to a positive integer, else 64 MB."""
-    env = os.environ.get("GSR_SYM_MAX_BYTES", "")
-    if env.strip().isdigit() and int(env) > 0:
+    env = os.environ.get("GSR_SYM_MAX_BYTES", "").strip()
+    if env.isascii() and env.isdigit() and len(env) <= 18 and int(env) > 0:  # "²" or 5,000 digits: the default
         return int(env)
     return DEFAULT_MAX_BYTES
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import tempfile
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from itertools import product
 
@@ -76,7 +77,7 @@ def memory_limit(mb: int | None = None) -> int:
         from gsr_sym.errors import shown
 
         text = env.strip()
-        if not (text.isascii() and text.isdigit()) or not lo <= int(text) <= hi:
+        if not (text.isascii() and text.isdigit()) or len(text) > 9 or not lo <= int(text) <= hi:
             raise PlanningError(f"expected a whole number of megabytes from {lo} to {hi}, got {shown(repr(env), 80)}",
                                 where="GSR_SYM_PLAN_MEMORY")
         return int(text)
@@ -135,12 +136,15 @@ def _dnf(g: Ground) -> list[list[Lit]]:
     return out
 
 
-def _positive(lit: Lit) -> Atom:
+def _positive(lit: Lit, names: Mapping[str, str]) -> Atom:
+    """``lit`` as a positive atom (a negated state as its complement); an error names the scene's
+    ids (``floor``), never the PDDL names the compiler gave them (``floor_obj``)."""
     if lit.positive:
         return lit.atom
     comp = COMPLEMENT.get(lit.atom[0])
     if comp is None:
-        raise PlanningError(f"the goal needs (not ({' '.join(lit.atom)})), which has no complementary fluent; "
+        words = " ".join([lit.atom[0], *(names.get(a, a) for a in lit.atom[1:])])
+        raise PlanningError(f"the goal needs (not ({words})), which has no complementary fluent; "
                             "STRIPS planners cannot read it")
     return (comp, *lit.atom[1:])
 
@@ -170,7 +174,7 @@ def strips_task(problem: Problem) -> tuple[str, str]:
     schemas = []
     seen: set[frozenset[Atom]] = set()
     for lits in disjuncts:
-        pre = frozenset(_positive(lit) for lit in lits if not _always(problem, lit))
+        pre = frozenset(_positive(lit, problem.names) for lit in lits if not _always(problem, lit))
         if pre in seen:
             continue
         seen.add(pre)
@@ -290,11 +294,11 @@ def to_command(problem: Problem, action: str) -> str:
 #: the household substance schemas other than clean, as commands ((held, X, substance) parameters)
 _SUBSTANCE_COMMANDS = {"soak": "soak {s} in {x}", "soak-switched": "soak {s} in {x}", "soak-in": "soak {s} in {x}",
                        "fill": "fill {s} from {x}", "fill-switched": "fill {s} from {x}", "pour": "pour {s} into {x}",
+                       "pour-full": "pour {s} into {x}",
                        "apply": "apply {s} to {x}", "apply-poured": "apply {s} to {x}"}
 
 
 def _verb_text() -> dict[str, str]:
-                       "pour-full": "pour {s} into {x}",
     from gsr_sym.actions import VERB_TEXT
 
     return VERB_TEXT
@@ -385,7 +389,7 @@ def solve_within(problem: Problem, planner: str = "fast-downward", *, timeout: f
     result when one is passed."""
     t0 = time.monotonic()
     try:
-        answer = run_within(lambda: solve(problem, planner, timeout=timeout), timeout, memory=memory)
+        answer = run_within(lambda: solve(problem, planner, timeout=timeout), timeout, memory=memory, setup=warm)
     except OutOfMemory as exc:
         return PlanResult(planner, "memory", (), (), time.monotonic() - t0, exc.message)
     if answer is None:
@@ -525,11 +529,15 @@ def _cap_memory(mb: int) -> None:
 _IN_BOUNDED_CHILD = False
 
 
-def run_within(work, seconds: float, *, memory: int | None = None):
+def run_within(work, seconds: float, *, memory: int | None = None, setup=None):
     """``work()`` in a forked child process that is stopped (with every process it started) when
     ``seconds`` have passed, wherever it is: reading the problem, unified-planning's grounding,
     Fast Downward's translator or its search.  Each process of the child may map at most
     ``memory`` MB (``RLIMIT_AS``; default :func:`memory_limit`: 4096 MB, or ``GSR_SYM_PLAN_MEMORY``).
+
+    ``setup()``, when given, runs in the child before the cap (within the deadline): what it
+    imports (:func:`warm`: unified-planning) is mapped before the cap is in force, so that no
+    library has to be mapped under it.
 
     Returns ``work()``'s value (it must pickle), or ``None`` at the deadline.  A
     :class:`~gsr_sym.errors.GsrError` raised by ``work`` is raised here again; running out of
@@ -545,12 +553,12 @@ def run_within(work, seconds: float, *, memory: int | None = None):
     # leaves nothing behind
     scratch = tempfile.mkdtemp(prefix="gsr-sym-child-")
     try:
-        return _run_child(work, deadline, cap, scratch)
+        return _run_child(work, deadline, cap, scratch, setup)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def _run_child(work, deadline: float, cap: int, scratch: str):
+def _run_child(work, deadline: float, cap: int, scratch: str, setup):
     import pickle
     import select
     import signal
@@ -569,9 +577,11 @@ def _run_child(work, deadline: float, cap: int, scratch: str):
             _IN_BOUNDED_CHILD = True
             os.environ["TMPDIR"] = scratch  # the planner processes it starts inherit it
             tempfile.tempdir = scratch
-            _cap_memory(cap)
             out_of_memory = False
             try:
+                if setup is not None:
+                    setup()
+                _cap_memory(cap)
                 payload: tuple = ("ok", work())
             except MemoryError:
                 out_of_memory = True  # said after the except block, once its frames (and their data) are freed

@@ -125,8 +125,6 @@ def test_plan_timeout_bounds_the_whole_call_on_a_large_goal(tmp_path):
 # -- messages in the user's words ----------------------------------------------------------------
 
 def test_messages_name_ids_not_pddl_names_and_use_an_before_a_vowel(capsys, tmp_path):
-    from gsr_sym.explain import plain
-
     p = tmp_path / "floor.json"
     p.write_text(json.dumps(FLOOR_SCENE))
     line = one_error(*run(capsys, "compile", p, "--goal", "(holding table)")[::2], "'table' is a table")
@@ -135,8 +133,6 @@ def test_messages_name_ids_not_pddl_names_and_use_an_before_a_vowel(capsys, tmp_
     line = one_error(*run(capsys, "plan", p, "--goal", "(not (ontop cube_1 floor))", "--planner", "pyperplan")[::2],
                      "(ontop cube_1 floor)")
     assert "floor_obj" not in line
-    assert plain("a item on floor_obj; a is a cube; 'a inside b'", ({"floor_obj": "floor"}, frozenset({"item"}))) \
-        == "an item on floor; a is a cube; 'a inside b'"
 
 
 def test_check_flags_a_movable_object_on_nothing(capsys, tmp_path):
@@ -457,3 +453,221 @@ def test_a_replay_file_is_read_through_the_bounded_reader(capsys, tmp_path):
     for path, needle in ((tmp_path / "pipe.json", "FIFO"), (Path("/dev/zero"), "device")):
         one_error(*run(capsys, "bench", "--policy", f"replay:{path}", "--task", "sod-easy-00",
                        "--out", tmp_path / "r")[::2], needle)
+
+
+# -- the planning child: memory cap, scratch files; baselines bounded like plan ---------------------
+
+def test_the_planning_child_memory_is_capped_and_running_out_is_one_clear_answer():
+    from gsr_sym.planning import OutOfMemory, run_within
+
+    def greedy():
+        return len(bytearray(2 << 30))  # 2 GB, over a 512 MB cap
+
+    with deadline(60), pytest.raises(OutOfMemory, match="ran out of memory .*512 MB.*--max-memory"):
+        run_within(greedy, 30, memory=512)
+    assert run_within(lambda: len(bytearray(1 << 20)), 30, memory=512) == 1 << 20
+
+
+def test_plan_out_of_memory_is_one_error_line_and_a_bad_cap_is_refused(tmp_path, monkeypatch):
+    p = tmp_path / "scene.json"
+    p.write_text(json.dumps(SCENE))
+
+    def gsr(*argv, env=None):
+        return subprocess.run([sys.executable, "-m", "gsr_sym", *map(str, argv)], capture_output=True, text=True,
+                              timeout=120, env={**os.environ, **(env or {})})
+
+    r = gsr("plan", p, "--goal", "(inside red_cube_1 red_box)", "--max-memory", "256")
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "ran out of memory" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and "internal error" not in r.stderr
+    for bad in ("nan", "0", "1e3", "²"):
+        r = gsr("plan", p, "--goal", "(holding red_cube_1)", "--max-memory", bad)
+        one_error(r.returncode, r.stderr, "--max-memory", "megabytes")
+    r = gsr("plan", p, "--goal", "(holding red_cube_1)", env={"GSR_SYM_PLAN_MEMORY": "lots"})
+    one_error(r.returncode, r.stderr, "GSR_SYM_PLAN_MEMORY", "megabytes")
+
+
+def test_a_child_stopped_at_the_deadline_leaves_no_scratch_files(tmp_path, monkeypatch):
+    import tempfile
+
+    from gsr_sym.planning import run_within
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+
+    def work():  # a planner that makes its scratch folder, then never ends
+        os.mkdir(tempfile.mkdtemp(prefix="gsr-sym-fd-") + "/translator")
+        time.sleep(300)
+
+    with deadline(60):
+        assert run_within(work, 1.0) is None
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_baselines_run_each_job_in_a_stopped_child(capsys, tmp_path):
+    from gsr_sym.bench.baselines import solve_task
+
+    with deadline(120):
+        t0 = time.monotonic()
+        rec = solve_task("gcg-complex-00", "pyperplan", timeout=0.05)
+    assert rec["status"] == "timeout" and rec["plan"] == [] and time.monotonic() - t0 < 60
+    rec = solve_task("sod-easy-00", "fast-downward", timeout=60)
+    assert rec["status"] == "solved" and rec["verified"]
+    rc, _, err = run(capsys, "baselines", "--planners", ",,", "--out", tmp_path / "b.json")
+    one_error(rc, err, "--planners")
+    rc, _, err = run(capsys, "baselines", "--workers", "100000", "--out", tmp_path / "b.json")
+    one_error(rc, err, "--workers")
+    rc, _, err = run(capsys, "baselines", "--max-memory", "lots", "--out", tmp_path / "b.json")
+    one_error(rc, err, "--max-memory")
+    assert not (tmp_path / "b.json").exists()
+
+
+# -- train: the data checked before the model libraries load ---------------------------------------
+
+def test_a_truncated_shard_is_found_before_torch_loads(tmp_path):
+    shards = tmp_path / "d" / "shards"
+    shards.mkdir(parents=True)
+    row = json.dumps({"id": "a", "kind": "planning", "split": "train",
+                      "messages": [{"role": "user", "content": "u"}, {"role": "assistant", "content": "END"}]})
+    (shards / "part-00000.jsonl").write_text(row + "\n" + row[:25])
+    init = tmp_path / "init"
+    init.mkdir()
+    (init / "config.json").write_text("[1]")
+    for stage, extra in (("sft", ""), ("grpo", f'init = "{init}"\n')):
+        cfg = tmp_path / f"{stage}.toml"
+        cfg.write_text(f'out = "{tmp_path / stage}"\n{extra}[data]\nfolders = ["{tmp_path / "d"}"]\n')
+        probe = ("import sys; from gsr_sym.cli import main; rc = main(['train', sys.argv[1], '--config', sys.argv[2]]); "
+                 "print(rc, sorted(m for m in ('torch', 'transformers', 'trl') if m in sys.modules))")
+        r = subprocess.run([sys.executable, "-c", probe, stage, str(cfg)], capture_output=True, text=True, timeout=120)
+        assert r.stdout.split("\n")[0] == "2 []", (r.stdout, r.stderr)
+        one_error(2, r.stderr, "part-00000.jsonl:2", "invalid JSON")
+    planning = {**json.loads(row), "scene": "{}", "goal": "(holding a)"}
+    (shards / "part-00000.jsonl").write_text(json.dumps(planning) + "\n"
+                                             + json.dumps({**planning, "id": "b", "split": "validation"}) + "\n")
+    r = subprocess.run([sys.executable, "-c", probe, "grpo", str(tmp_path / "grpo.toml")], capture_output=True,
+                       text=True, timeout=120)
+    assert r.stdout.split("\n")[0] == "2 []", (r.stdout, r.stderr)  # GRPO's init folder, checked as early
+    one_error(2, r.stderr, "config.json", "expected a JSON object")
+
+
+def test_check_data_keeps_the_rows_for_the_stage_and_load_rows_reads_the_files_as_they_are(tmp_path):
+    from gsr_sym.train.config import DataSpec
+    from gsr_sym.train.data import check_data, load_rows
+
+    shards = tmp_path / "d" / "shards"
+    shards.mkdir(parents=True)
+    row = {"id": "a", "kind": "planning", "split": "train",
+           "messages": [{"role": "user", "content": "u"}, {"role": "assistant", "content": "END"}]}
+    (shards / "part-00000.jsonl").write_text(json.dumps(row) + "\n")
+    spec = DataSpec(folders=(str(tmp_path / "d"),))
+    check_data(spec)
+    assert [r["id"] for r in load_rows(spec)] == ["a"]
+    (shards / "part-00000.jsonl").write_text(json.dumps({**row, "id": "bb"}) + "\n")  # a new size: read again
+    assert [r["id"] for r in load_rows(spec)] == ["bb"]
+
+
+# -- what the PDDL output says is what was given -----------------------------------------------------
+
+def test_an_instruction_or_a_name_cannot_write_pddl(capsys, scene):
+    rc, out, _ = run(capsys, "compile", scene, "--goal", "(holding red_cube_1)", "--instruction",
+                     "put it away\n(:goal (and))\r(:init)\x1b[2J", "--name", "t)\n(:init")
+    assert rc == 0
+    head = out.split("(define", 1)[0]
+    assert all(line.startswith(";; ") for line in head.splitlines()) and "\x1b" not in out
+    body = out[len(head):]
+    assert body.startswith("(define (problem t____init)\n") and body.count("(:init") == 1 and body.count("(:goal") == 1
+
+
+def test_unsolvable_goals_are_explained_with_the_right_article(capsys, tmp_path):
+    p = tmp_path / "oven.json"
+    p.write_text(json.dumps({"nodes": [{"id": "floor", "category": "floor"}, {"id": "table", "category": "table"},
+                                       {"id": "cube_1", "category": "cube"}, {"id": "oven", "category": "oven"}],
+                             "edges": [["cube_1", "ontop", "table"], ["table", "ontop", "floor"],
+                                       ["oven", "ontop", "floor"]]}))
+    rc, _, err = run(capsys, "plan", p, "--goal", "(ontop oven cube_1)")
+    assert rc == 1 and "oven is an oven" in err and "a oven" not in err and "_obj" not in err, err
+
+
+@pytest.mark.parametrize("var, value", [("GSR_SYM_MAX_BYTES", "²"), ("GSR_SYM_MAX_BYTES", "9" * 5000),
+                                        ("GSR_SYM_MAX_GROUNDING", "²"), ("GSR_SYM_MAX_GROUNDING", "9" * 5000)])
+def test_a_malformed_limit_in_the_environment_means_the_default(capsys, monkeypatch, tmp_path, var, value):
+    from gsr_sym._io import DEFAULT_MAX_BYTES, max_bytes
+    from gsr_sym.pddl.formula import MAX_GROUNDING, max_grounding
+
+    monkeypatch.setenv(var, value)
+    assert (max_bytes(), max_grounding()) == (DEFAULT_MAX_BYTES, MAX_GROUNDING)
+    p = tmp_path / "plan.json"
+    p.write_text(json.dumps({"scene": SCENE, "plan": ["pick red_cube_1"], "goal": "(holding red_cube_1)"}))
+    rc, _, err = run(capsys, "verify", "-q", p)
+    assert rc == 0 and err == ""
+
+
+def test_worker_counts_are_capped_before_any_process_starts(capsys, tmp_path):
+    (tmp_path / "d" / "shards").mkdir(parents=True)
+    for argv in (("datagen", "--samples", "5", "--out", tmp_path / "o", "--workers", "100000"),
+                 ("datagen", "--check", tmp_path / "d", "--workers", "100000")):
+        one_error(*run(capsys, *argv)[::2], "--workers is at most 256")
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_grpo_config_with_an_unknown_reward_or_a_batch_grpo_cannot_split_is_refused_first(capsys, tmp_path):
+    cfg = tmp_path / "g.toml"
+    for text, needle in (("[rewards]\nstepp = 1.0\n", "rewards: unknown reward 'stepp' (did you mean 'step'?)"),
+                         ("[reward_options]\ngamma = 1.0\n", "reward_options: reward option 'gamma'"),
+                         ("[train]\nbatch_size = 3\nnum_generations = 2\n", "train: batch_size (3) must be a multiple")):
+        cfg.write_text(f'out = "{tmp_path / "run"}"\n' + text)
+        line = one_error(*run(capsys, "train", "grpo", "--config", cfg)[::2], needle)
+        assert line.startswith(f"error: {cfg}: ")
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_environment_refuses_a_step_budget_below_one():
+    from gsr_sym.bench import make
+
+    for bad in (0, -5, 2.5, True, "10"):
+        with pytest.raises(ValueError, match="max_steps"):
+            make("sod-easy-00", max_steps=bad)
+    assert make("sod-easy-00", max_steps=1).max_steps == 1
+
+
+@pytest.mark.parametrize("value", ["lots", "0", "²", "9" * 5000])
+def test_a_malformed_torch_thread_count_means_one_thread(monkeypatch, value):
+    pytest.importorskip("torch")
+    from gsr_sym.policy.hf import set_threads
+
+    monkeypatch.setenv("GSR_SYM_TORCH_THREADS", value)
+    set_threads()  # no ValueError: one thread
+
+
+def test_the_memory_cap_from_the_environment_is_checked(monkeypatch):
+    from gsr_sym.planning import DEFAULT_MEMORY_MB, PlanningError, memory_limit
+
+    monkeypatch.delenv("GSR_SYM_PLAN_MEMORY", raising=False)
+    assert memory_limit() == DEFAULT_MEMORY_MB and memory_limit(1000) == 1000
+    for bad in ("lots", "²", "9" * 5000, "-1", "100", "1e4"):
+        monkeypatch.setenv("GSR_SYM_PLAN_MEMORY", bad)
+        with pytest.raises(PlanningError, match="GSR_SYM_PLAN_MEMORY"):
+            memory_limit()
+    monkeypatch.setenv("GSR_SYM_PLAN_MEMORY", " 2048 ")
+    assert memory_limit() == 2048
+
+
+def test_the_planner_policy_bounds_each_plan_grounding_included(tmp_path):
+    """A LIBERO task whose goal unified-planning grounds for minutes (a 150-cube tower): the planner
+    policy's plan is given up at its timeout, not after the grounding (343 s before, for 60)."""
+    from gsr_sym.env.gym_env import GSREnv
+    from gsr_sym.policy.registry import PlannerPolicy
+    from gsr_sym.tasks.libero import load_tasks
+
+    n = 150
+    objs = "\n".join(f"  cube_{i} - cube" for i in range(n))
+    (tmp_path / "tower.bddl").write_text(
+        f"(define (problem tower)\n (:domain robosuite)\n (:fixtures\n  main_table - table)\n (:objects\n{objs})\n"
+        f" (:init {' '.join(f'(On cube_{i} main_table)' for i in range(n))})\n"
+        f" (:goal (And {' '.join(f'(On cube_{i} cube_{i + 1})' for i in range(n - 1))})))\n")
+    (task,) = load_tasks(tmp_path)
+    env = GSREnv(task)
+    obs, info = env.reset(seed=0)
+    policy = PlannerPolicy("fast-downward", timeout=2.0)
+    t0 = time.monotonic()
+    with deadline(120):
+        policy.reset(env.task, obs, info)
+    assert time.monotonic() - t0 < 60 and policy.act(obs, info)  # no plan: it says something, and soon

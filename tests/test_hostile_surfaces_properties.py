@@ -342,3 +342,39 @@ def test_a_results_file_reads_back_its_whole_episodes_and_skips_the_rest(lines):
         eps = _read_episodes(Path(path))
     assert all(isinstance(e, Episode) for e in eps)
     assert sum(1 for ln in lines if ln == json.dumps(EPISODE)) <= len(eps) <= len(lines)
+
+
+# -- the PDDL text: an instruction or a name cannot write PDDL ----------------------------------------
+
+@PROFILE
+@given(instruction=junk_text, name=junk_text)
+def test_any_instruction_and_name_leave_one_define_with_the_goal_as_given(instruction, name):
+    import re
+
+    from gsr_sym.compile import compile_graph
+    from gsr_sym.scene_graph import from_dict
+
+    text = compile_graph(from_dict(SCENE), "gsr", goal="(holding red_cube_1)", instruction=instruction or None,
+                         name=name).to_pddl()
+    head, sep, body = text.partition("(define (problem ")
+    assert sep and all(line.startswith(";; ") and line.isprintable() for line in head.splitlines())
+    problem_name, _, rest = body.partition(")\n")
+    assert re.fullmatch(r"[A-Za-z][A-Za-z0-9_\-]*", problem_name)
+    assert rest.count("(:init") == 1 and rest.count("(:goal") == 1 and rest.endswith("(:goal (holding red_cube_1)))\n")
+
+
+# -- the memory cap's settings ---------------------------------------------------------------------------
+
+@PROFILE
+@given(text=st.one_of(st.integers(-10**6, 10**8).map(str), junk_text, st.floats().map(repr)))
+def test_a_memory_cap_is_a_whole_number_of_megabytes_in_range_or_refused(text):
+    from gsr_sym.cli._args import megabytes
+    from gsr_sym.planning import MEMORY_RANGE_MB
+
+    lo, hi = MEMORY_RANGE_MB
+    try:
+        value = megabytes(text)
+    except argparse.ArgumentTypeError as exc:
+        assert "megabytes" in str(exc)
+        return
+    assert text.strip().isascii() and lo <= value <= hi and value == int(text)

@@ -1,8 +1,9 @@
 """Classical-planner baselines on the frozen tasks: solve rate, planning time, plan length.
 
-Every (task, planner) job runs in a worker process; pyperplan, which cannot be
-interrupted through unified-planning, is stopped by an interval timer inside
-the worker.  Every returned plan is verified (goal satisfied) by gsr-sym.
+Every (task, planner) job runs in a worker process, and there in a child process that is
+stopped at the job's timeout (reading and grounding included, any planner: pyperplan too,
+which unified-planning cannot interrupt) and whose memory is capped
+(:func:`gsr_sym.planning.run_within`).  Every returned plan is verified (goal satisfied) by gsr-sym.
 The result (``problems/gsr-bench/baselines.json``) also records each task's
 optimal plan length (from ``fast-downward-opt``), which the environment uses
 for its step budget.
@@ -11,7 +12,6 @@ for its step budget.
 from __future__ import annotations
 
 import json
-import signal
 import statistics
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -24,37 +24,37 @@ from gsr_sym.tasks.generate import CELLS
 PLANNERS = ("fast-downward", "fast-downward-opt", "pyperplan")
 
 
-class _Timeout(Exception):
-    pass
+def solve_task(task: str, planner: str, timeout: float = 60.0, memory: int | None = None) -> dict[str, Any]:
+    """Plan for one frozen task and verify the plan; a JSON-able record.
 
+    The task is read, grounded, searched and its plan verified in a child process
+    (:func:`gsr_sym.planning.run_within`) that is stopped when ``timeout`` seconds have passed
+    and whose processes may each map ``memory`` MB (:func:`gsr_sym.planning.memory_limit`):
+    the status is then ``timeout`` or ``memory``, whatever the planner was doing."""
+    import time
 
-def _alarm(signum, frame):  # pragma: no cover - runs in workers
-    raise _Timeout()
-
-
-def solve_task(task: str, planner: str, timeout: float = 60.0) -> dict[str, Any]:
-    """Plan for one frozen task and verify the plan; a JSON-able record."""
+    from gsr_sym.planning import OutOfMemory, run_within, solve, warm
     from gsr_sym.tasks.freeze import load_task
-    from gsr_sym.planning import solve
     from gsr_sym.verify import Verifier
 
-    problem = load_task(task).problem()
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout + 5.0)
-    try:
+    warm()  # imported once per worker, not in every job's child (it would spend the job's deadline)
+
+    def work() -> tuple:
+        problem = load_task(task).problem()
         res = solve(problem, planner, timeout=timeout)
-    except _Timeout:
-        return {"task": task, "planner": planner, "status": "timeout", "seconds": timeout, "length": None,
-                "verified": False, "plan": []}
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-    verified = False
-    if res.solved:
-        report = Verifier(problem).verify([*res.commands, "END"])
-        verified = bool(report.success)
-    return {"task": task, "planner": planner, "status": res.status, "seconds": round(res.seconds, 4),
-            "length": res.length if res.solved else None, "verified": verified, "plan": list(res.commands)}
+        verified = bool(Verifier(problem).verify([*res.commands, "END"]).success) if res.solved else False
+        return res.status, round(res.seconds, 4), res.length if res.solved else None, verified, list(res.commands)
+
+    t0 = time.monotonic()
+    try:
+        answer = run_within(work, timeout, memory=memory, setup=warm)
+    except OutOfMemory:
+        answer = ("memory", round(time.monotonic() - t0, 4), None, False, [])
+    if answer is None:
+        answer = ("timeout", round(time.monotonic() - t0, 4), None, False, [])
+    status, seconds, length, verified, plan = answer
+    return {"task": task, "planner": planner, "status": status, "seconds": seconds, "length": length,
+            "verified": verified, "plan": plan if status == "solved" else []}
 
 
 def _job(args: tuple) -> dict[str, Any]:
@@ -62,11 +62,14 @@ def _job(args: tuple) -> dict[str, Any]:
 
 
 def run_baselines(tasks: Sequence[str], planners: Sequence[str] = PLANNERS, *, workers: int = 2,
-                  timeout: float = 60.0, out: str | Path | None = None, progress: bool = True) -> dict[str, Any]:
-    """Run every planner on every task; write ``out`` (JSON) when given; returns the result."""
+                  timeout: float = 60.0, out: str | Path | None = None, progress: bool = True,
+                  memory: int | None = None) -> dict[str, Any]:
+    """Run every planner on every task; write ``out`` (JSON) when given; returns the result.
+    ``timeout`` (seconds) and ``memory`` (MB) bound each job (:func:`solve_task`)."""
     from gsr_sym.bench.runner import _Progress
 
-    jobs = [(t, p, timeout) for p in planners for t in tasks]
+    jobs = [(t, p, timeout, memory) for p in planners for t in tasks]
+    workers = max(1, min(workers, len(jobs)))
     bar = _Progress(len(jobs), 0, enabled=progress, label="baselines")
     records: list[dict[str, Any]] = []
     with ProcessPoolExecutor(max_workers=workers) as pool:

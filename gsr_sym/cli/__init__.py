@@ -1,9 +1,11 @@
 """The ``gsr-sym`` command line.  ``main(argv) -> int`` is separate from the parser,
 and one function maps library errors to a single ``error: …`` line.
 
-Exit codes: 0 success; 1 the plan is invalid or misses the goal (``verify``),
-or the scene graph is not clean (``check``); 2 bad input (the message names
-the field, node, edge or line); 3 an internal error; 130 interrupted.
+Exit codes: 0 success; 1 a documented "no": the plan is invalid or misses the goal
+(``verify``), the scene graph is not clean (``check``), no plan was found within the
+deadline and the memory cap (``plan``), a sample fails its re-check (``datagen --check``);
+2 bad input (the message names the field, node, edge or line); 3 an internal error;
+130 interrupted.  docs/untrusted-input.md lists each command's boundary.
 
 Heavy libraries (unified-planning, torch, pybullet) are imported only inside
 the commands that need them, so ``gsr-sym verify`` starts fast.
@@ -17,6 +19,7 @@ import os
 import sys
 from collections.abc import Sequence
 
+from gsr_sym.cli._args import megabytes as _megabytes
 from gsr_sym.cli._args import seconds as _seconds
 from gsr_sym.errors import GsrError
 
@@ -85,6 +88,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="a name in domains/ or a path (default: inferred from the scene's categories, gsr first)")
     pl.add_argument("--timeout", type=_seconds, default=60.0,
                     help="seconds for the whole call: reading, grounding and search, any planner (default 60)")
+    pl.add_argument("--max-memory", type=_megabytes, metavar="MB",
+                    help="cap each planning process's memory at MB megabytes (default 4096, or GSR_SYM_PLAN_MEMORY)")
     pl.add_argument("--commands", action="store_true", help="print only the commands, one per line")
     pl.add_argument("-o", "--out", help="write the plan.json here")
 
@@ -112,7 +117,10 @@ def _parser() -> argparse.ArgumentParser:
     bl.add_argument("--suite", default="all")
     bl.add_argument("--level", default="all")
     bl.add_argument("--workers", type=_positive, default=2)
-    bl.add_argument("--timeout", type=_seconds, default=30.0, help="seconds per task and planner")
+    bl.add_argument("--timeout", type=_seconds, default=30.0,
+                    help="seconds per task and planner, reading and grounding included (default 30)")
+    bl.add_argument("--max-memory", type=_megabytes, metavar="MB",
+                    help="cap each planning process's memory at MB megabytes (default 4096, or GSR_SYM_PLAN_MEMORY)")
     bl.add_argument("--out", default="results/baselines.json")
 
     g = sub.add_parser("generate", help="print a GSR-Bench task's scene graph, or regenerate the frozen benchmark")
@@ -166,8 +174,6 @@ def _verify(args: argparse.Namespace) -> int:
             stream = open_regular(args.jsonl, error=InputError)
             name, base = shown(args.jsonl), None
         for o in batch.jsonl(stream, name=name, base=base):
-            if o.error is not None:
-                o = _in_user_words(o)
             out.write(writer.line(o, key="line", value=o.line))
             out.flush()  # a harness reads each report as soon as its line is done
             if o.error is not None:
@@ -180,8 +186,6 @@ def _verify(args: argparse.Namespace) -> int:
     color = use_color()
     for i, path in enumerate(args.plan):
         o = batch.file(path)
-        if o.error is not None:
-            o = _in_user_words(o, path)
         status = worse(status, o.exit_code)
         if args.json:
             out.write(writer.line(o, key="file", value=o.source) if several
@@ -198,43 +202,6 @@ def _verify(args: argparse.Namespace) -> int:
             out.write(("\n" if several and i and not args.quiet else "") + text + "\n")
     return status
 
-
-
-def _in_user_words(o, path: str | None = None):
-    """``o`` with its error in the user's words (:func:`gsr_sym.explain.plain`): node ids for the
-    PDDL names the compiler gave them, read from the plan file's scene when there is a file, and
-    ``an`` before a vowel.  Only on the error path: verifying pays nothing for it."""
-    import dataclasses
-
-    from gsr_sym.explain import plain
-
-    exc = o.error
-    renamed: tuple = ({}, frozenset())
-    if path is not None and ("_obj" in exc.message or "_obj" in (exc.where or "")):
-        renamed = _renamed_of_plan(path)
-    message = plain(exc.message, renamed)
-    if message == exc.message:
-        return o
-    return dataclasses.replace(o, error=type(exc)(message, where=exc.where))
-
-
-def _renamed_of_plan(path: str) -> tuple:
-    """The renamed ids of a plan file's scene (empty when the file or its scene cannot be read)."""
-    from pathlib import Path
-
-    from gsr_sym._io import read_json
-    from gsr_sym.explain import renamed_ids
-    from gsr_sym.scene_graph import from_dict, load
-
-    try:
-        doc = read_json(path)
-        scene = doc.get("scene") if isinstance(doc, dict) else None
-        graph = from_dict(scene) if isinstance(scene, dict) else load(Path(path).parent / scene) \
-            if isinstance(scene, str) else None
-        domain = doc.get("domain", "gsr") if isinstance(doc.get("domain", "gsr"), str) else "gsr"
-        return renamed_ids(graph, domain) if graph is not None else ({}, frozenset())
-    except (GsrError, OSError, ValueError, TypeError):
-        return {}, frozenset()
 
 
 def _emit(text: str, out: str | None) -> None:
@@ -260,7 +227,7 @@ def _compile(args: argparse.Namespace) -> int:
 
         check_output(args.out, folder=False, what="--out")
     graph = load(args.scene)
-    with _naming(args.scene, graph, args.domain):
+    with _naming(args.scene):
         problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction, name=args.name)
     text = problem.to_pddl()
     _emit(text, args.out)
@@ -286,32 +253,26 @@ def _goal_arg(args: argparse.Namespace, *, required: bool) -> str | None:
 
 
 class _naming:
-    """Add the scene file to a compile error that names only a node or a field (or nothing), and
-    put the error in the user's words: node ids for PDDL names (``floor_obj`` -> ``floor``), ``an``
-    before a vowel (:func:`gsr_sym.explain.plain`)."""
+    """Add the scene file to a compile error that names only a node or a field (or nothing).  The
+    message itself is in the user's words where it is made (node ids, never the PDDL names the
+    compiler gave them; ``an`` before a vowel: :func:`gsr_sym.errors.a_noun`)."""
 
-    def __init__(self, path: str, graph=None, domain: str = "gsr") -> None:
+    def __init__(self, path: str) -> None:
         from gsr_sym.errors import shown
 
         self.path = shown(path)
-        self.graph = graph
-        self.domain = domain
 
     def __enter__(self) -> None:
         return None
 
     def __exit__(self, kind, exc, tb) -> bool:
         if isinstance(exc, GsrError):
-            message, where = exc.message, exc.where or ""
-            if self.graph is not None:
-                from gsr_sym.explain import plain, renamed_ids
-
-                message = plain(message, renamed_ids(self.graph, self.domain))
+            where = exc.where or ""
             if not where.startswith(self.path):
                 where = where if not where.startswith("goal") else "--goal"
                 where = self.path + (f": {where}" if where else "")
-            if message != exc.message or where != (exc.where or ""):
-                raise type(exc)(message, where=where) from None
+            if where != (exc.where or ""):
+                raise type(exc)(exc.message, where=where) from None
         return False
 
 
@@ -328,7 +289,7 @@ def _check(args: argparse.Namespace) -> int:
     from gsr_sym.scene_graph import clean, read_json
 
     graph, rep = clean(read_json(args.scene), source=args.scene)
-    with _naming(args.scene, graph, args.domain):
+    with _naming(args.scene):
         problem = compile_graph(graph, args.domain)
     floating = unsupported_movables(graph, problem)
     for label, items in (("flipped to the canonical direction", rep.flipped), ("duplicate edges", rep.duplicates),
@@ -394,7 +355,8 @@ def _plan(args: argparse.Namespace) -> int:
     import time
 
     from gsr_sym.compile import compile_graph
-    from gsr_sym.planning import PLANNERS, PlanningError, PlanResult, run_within, solve
+    from gsr_sym.planning import (PLANNERS, OutOfMemory, PlanningError, PlanResult, memory_limit, memory_words,
+                                  run_within, solve, warm)
     from gsr_sym.scene_graph import load
 
     t0 = time.monotonic()
@@ -417,7 +379,7 @@ def _plan(args: argparse.Namespace) -> int:
         return _search(graph), graph.to_dict(), args.domain
 
     def _search(graph) -> PlanResult:
-        with _naming(args.scene, graph, args.domain):
+        with _naming(args.scene):
             problem = compile_graph(graph, args.domain, goal=goal, instruction=args.instruction)
             found = diagnose(problem)  # why not, in scene-graph words (docs/planners.md)
             if found.unreachable:
@@ -428,12 +390,18 @@ def _plan(args: argparse.Namespace) -> int:
                 res = PlanResult(res.planner, res.status, (), (), res.seconds, found.message)
             return res
 
-    answer = run_within(work, max(0.1, args.timeout - (time.monotonic() - t0)))
+    memory = memory_limit(args.max_memory)
+    try:  # unified-planning is imported in the child before its memory cap (warm), within the deadline
+        answer = run_within(work, max(0.1, args.timeout - (time.monotonic() - t0)), memory=memory, setup=warm)
+    except OutOfMemory as exc:
+        answer = (PlanResult(args.planner, "memory", (), (), time.monotonic() - t0, exc.message), None, args.domain)
     if answer is None:
         result = PlanResult(args.planner, "timeout", (), (), time.monotonic() - t0,
                             f"no answer within --timeout {args.timeout:g} s (reading, grounding and search)")
     else:
         result, scene_dict, args.domain = answer
+        if result.status == "memory" and "--max-memory" not in result.message:  # a planner process's own
+            result = PlanResult(args.planner, "memory", (), (), result.seconds, memory_words(memory))
     if not result.solved:
         print("error: " + _safe(f"{args.planner}: no plan ({result.status}"
                                 f"{': ' + result.message if result.message else ''})").replace("\n", " "),
@@ -523,15 +491,23 @@ def _baselines(args: argparse.Namespace) -> int:
 
     from gsr_sym._io import check_output
 
+    from gsr_sym.planning import memory_limit
+
     check_output(args.out, folder=False, what="--out")
-    planners = tuple(p.strip() for p in args.planners.split(",") if p.strip())
+    planners = tuple(dict.fromkeys(p.strip() for p in args.planners.split(",") if p.strip()))
+    if not planners:
+        raise PlanningError(f"--planners names no planner; known: {', '.join(PLANNERS)}")
     for p in planners:
         if p not in PLANNERS:
             from gsr_sym._suggest import did_you_mean
 
-            raise PlanningError(f"unknown planner '{p}'{did_you_mean(p, PLANNERS)}")
+            raise PlanningError(f"unknown planner '{_safe(p, width=80)}'{did_you_mean(p, PLANNERS)}; "
+                                f"known: {', '.join(PLANNERS)}")
+    if args.workers > 256:
+        raise GsrError(f"--workers is at most 256, got {args.workers}")
+    memory = memory_limit(args.max_memory)  # a bad GSR_SYM_PLAN_MEMORY is refused before work starts
     result = run_baselines(task_ids(args.suite, args.level), planners, workers=args.workers, timeout=args.timeout,
-                           out=args.out, progress=sys.stderr.isatty())
+                           out=args.out, progress=sys.stderr.isatty(), memory=memory)
     sys.stdout.write(markdown(result))
     print(f"written: {args.out}")
     return EXIT_OK
@@ -574,6 +550,9 @@ def _set_options(args: argparse.Namespace) -> dict:
 
 def _datagen(args: argparse.Namespace) -> int:
     from gsr_sym.errors import GsrError
+
+    if args.workers > 256:
+        raise GsrError(f"--workers is at most 256, got {args.workers}")
 
     if args.check:
         from gsr_sym.data.check import check_folder

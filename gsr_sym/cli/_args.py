@@ -18,3 +18,13 @@ def seconds(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a finite number of seconds above 0 (at most 604800), "
                                          f"got {shown(repr(text), 80)}")
     return value
+
+
+def megabytes(text: str) -> int:
+    """A memory cap: a whole number of megabytes in :data:`gsr_sym.planning.MEMORY_RANGE_MB`."""
+    lo, hi = 256, 1 << 24  # gsr_sym.planning.MEMORY_RANGE_MB (not imported: the parser stays light)
+    value = text.strip()
+    if not (value.isascii() and value.isdigit()) or len(value) > 9 or not lo <= int(value) <= hi:
+        raise argparse.ArgumentTypeError(f"must be a whole number of megabytes from {lo} to {hi}, "
+                                         f"got {shown(repr(text), 80)}")
+    return int(value)

@@ -31,7 +31,7 @@ def _check_file(path: str) -> tuple[int, Counter, list[str], list[tuple[str, str
     from gsr_sym._io import decode, iter_lines, loads_json
     from gsr_sym.data.shards import DataError
 
-    name = shown(Path(path).name)
+    name = shown(str(path))
     for lineno, line in iter_lines(path, error=DataError):
         where = f"{name}:{lineno}"
         row = loads_json(decode(line, where=where, error=DataError), where=where, error=DataError)
@@ -80,7 +80,7 @@ def check_folder(folder: str | Path, *, workers: int = 1, limit: int = 50) -> Ch
     if workers > 1 and len(files) > 1:
         import multiprocessing as mp
 
-        with mp.get_context("fork").Pool(workers) as pool:
+        with mp.get_context("fork").Pool(min(workers, len(files))) as pool:
             results = pool.map(_check_file, files)
     else:
         results = [_check_file(f) for f in files]

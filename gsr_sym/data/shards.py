@@ -325,7 +325,7 @@ def run(out: str | Path, plan: SetPlan, *, workers: int = 1, shard: tuple[int, i
             import multiprocessing as mp
 
             ctx = mp.get_context("fork" if os.name == "posix" else "spawn")
-            with ctx.Pool(workers, maxtasksperchild=8) as pool:
+            with ctx.Pool(min(workers, len(jobs)), maxtasksperchild=8) as pool:
                 for meta in pool.imap_unordered(_work, jobs):
                     if bar is not None:
                         bar.advance(task, meta["samples"])

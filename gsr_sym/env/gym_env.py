@@ -69,6 +69,8 @@ class GSREnv(gym.Env):
             raise ValueError(f"render_mode must be None or 'ansi', got {render_mode!r}")
         if not 0.0 <= noise <= 1.0:
             raise ValueError(f"noise must be in [0, 1], got {noise}")
+        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1):
+            raise ValueError(f"max_steps must be a whole number of at least 1 (or None), got {max_steps!r}")
         self.task = task
         self.noise = noise
         self.render_mode = render_mode

@@ -252,8 +252,9 @@ MAX_GROUNDING = 1_000_000
 def max_grounding() -> int:
     import os
 
-    env = os.environ.get("GSR_SYM_MAX_GROUNDING", "")
-    return int(env) if env.strip().isdigit() and int(env) > 0 else MAX_GROUNDING
+    env = os.environ.get("GSR_SYM_MAX_GROUNDING", "").strip()
+    ok = env.isascii() and env.isdigit() and len(env) <= 18  # not "²", not 5,000 digits
+    return int(env) if ok and int(env) > 0 else MAX_GROUNDING
 
 
 def expansion_size(formula: Formula | SExpr, domain: Domain, objects: Mapping[str, str]) -> int:

@@ -25,7 +25,8 @@ def set_threads() -> None:
     threads each ran 5-20x slower than with one."""
     import torch
 
-    n = int(os.environ.get("GSR_SYM_TORCH_THREADS", "1"))
+    text = os.environ.get("GSR_SYM_TORCH_THREADS", "1").strip()  # junk ("lots", "0", "²") means 1
+    n = int(text) if text.isascii() and text.isdigit() and 0 < len(text) <= 4 and int(text) > 0 else 1
     if torch.get_num_threads() != n:
         torch.set_num_threads(n)
 

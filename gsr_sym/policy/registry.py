@@ -67,7 +67,7 @@ class PlannerPolicy:
     def _plan(self, info: dict[str, Any]) -> None:
         from gsr_sym.compile import compile_graph
         from gsr_sym.pddl.formula import to_pddl
-        from gsr_sym.planning import solve
+        from gsr_sym.planning import solve_within, warm
         from gsr_sym.verify import Verifier
 
         assert self._task is not None
@@ -81,7 +81,8 @@ class PlannerPolicy:
                 p0 = compile_graph(graph, domain, goal=self._task.goal, name=self._task.id)
                 self._goal = to_pddl(p0.goal) if p0.goal is not None else "(and)"
             problem = compile_graph(graph, domain, goal=self._goal, name=self._task.id)
-            result = solve(problem, self.engine, timeout=self.timeout)
+            warm()  # unified-planning imported once here, so each bounded child below starts at once
+            result = solve_within(problem, self.engine, timeout=self.timeout)  # grounding bounded too
         except GsrError:
             return  # keep what is left of the previous plan
         if not result.solved:

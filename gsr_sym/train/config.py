@@ -308,7 +308,13 @@ def load_grpo(path: str | Path, **overrides: Any) -> GRPOConfig:
     from gsr_sym.errors import shown
 
     table = _read(path) | overrides
-    return _build(GRPOConfig, table, shown(str(path)) + ": ")
+    where = shown(str(path)) + ": "
+    cfg = _build(GRPOConfig, table, where)
+    t = cfg.train
+    if t.batch_size % t.num_generations:  # TRL's GRPO groups each batch by prompt
+        raise TrainError(f"batch_size ({t.batch_size}) must be a multiple of num_generations ({t.num_generations})",
+                         where=where + "train")
+    return cfg
 
 
 def to_dict(cfg: Any) -> dict[str, Any]:

@@ -10,6 +10,7 @@ system and user turns, and ``scene`` and ``goal`` are the columns the reward fun
 from __future__ import annotations
 
 import math
+import os
 import random
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,12 +20,43 @@ from gsr_sym.train.config import DataSpec
 from gsr_sym.train.errors import TrainError
 
 
+#: the parsed rows of each data folder :func:`check_data` read, by its shards' (path, size, mtime,
+#: inode): checking the data before the model libraries load and loading it afterwards read each
+#: shard once
+_PARSED: dict[tuple, list[dict[str, Any]]] = {}
+_KEEP = [False]  # True while check_data reads
+
+
+def _shards(root: Path) -> list[Path]:
+    return sorted((root / "shards").glob("part-*.jsonl")) if (root / "shards").is_dir() else sorted(
+        root.glob("*.jsonl"))
+
+
+def _stamp(path: Path) -> tuple:
+    st = os.stat(path)
+    return str(path), st.st_size, st.st_mtime_ns, st.st_ino
+
+
 def _rows(folder: str | Path) -> Iterator[dict[str, Any]]:
     root = Path(folder)
-    shards = sorted((root / "shards").glob("part-*.jsonl")) if (root / "shards").is_dir() else sorted(
-        root.glob("*.jsonl"))
+    shards = _shards(root)
     if not shards:
         raise TrainError("no data-engine shards here (run 'gsr-sym datagen --out DIR' first)", where=str(root))
+    try:
+        key = (str(root), tuple(_stamp(p) for p in shards))
+    except OSError:
+        key = None  # a shard went away: read it, and its error names it
+    rows = _PARSED.get(key) if key is not None else None
+    if rows is None:
+        rows = list(_parse(shards))
+        if key is not None and _KEEP[0]:
+            _PARSED[key] = rows
+    yield from rows
+
+
+def _parse(shards: list[Path]) -> Iterator[dict[str, Any]]:
+    """Each row of the shards, checked: strict JSON, a JSON object with ``{role, content}`` messages
+    and a string id; an error names the shard and the line (``part-00000.jsonl:2``)."""
     from gsr_sym._io import decode, iter_lines, loads_json
     from gsr_sym.errors import shown
 
@@ -45,6 +77,29 @@ def _rows(folder: str | Path) -> Iterator[dict[str, Any]]:
             if not isinstance(row.get("id"), str):
                 raise TrainError("a sample needs a string id", where=f"{where}: id")
             yield row
+
+
+def check_data(spec: DataSpec, *, grpo: bool = False, eval_split: str = "validation",
+               eval_samples: int | None = None) -> None:
+    """Read and check every row a training stage will read, before torch and transformers load: a
+    truncated or corrupt shard is one error naming the file and the line in a second, not after
+    the model libraries' start-up.  The rows are kept, so the stage reads its shards once.
+
+    ``grpo``: the rows GRPO reads (planning rows with their scene and goal, the training split and
+    ``eval_split``'s first ``eval_samples``); else SFT's.
+
+    Raises:
+        TrainError: naming the folder, or the shard and its line, and what is wrong.
+    """
+    _KEEP[0] = True
+    try:
+        if grpo:
+            grpo_records(load_rows(spec, kinds=("planning",)))
+            grpo_records(load_rows(spec, split=eval_split, kinds=("planning",), limit=eval_samples))
+        else:
+            load_rows(spec)
+    finally:
+        _KEEP[0] = False
 
 
 def load_rows(spec: DataSpec, *, split: str | None = None, kinds: tuple[str, ...] | None = None,
