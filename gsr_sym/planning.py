@@ -54,8 +54,9 @@ class OutOfMemory(PlanningError):
     """The planning child (reading, grounding, a planner process) passed its memory cap."""
 
 
-#: The cap on the address space of each process of a planning child (``resource.RLIMIT_AS``), in MB:
-#: ``GSR_SYM_PLAN_MEMORY`` or a command's ``--max-memory MB`` changes it.
+#: The cap on the address space of each process of a planning child (``resource.RLIMIT_AS``), in MB
+#: beyond what the child maps when it starts (its parent's libraries and data; unified-planning once
+#: imported): ``GSR_SYM_PLAN_MEMORY`` or a command's ``--max-memory MB`` changes it.
 DEFAULT_MEMORY_MB = 4096
 #: The least and the most a cap may be (MB): below 256 MB Python and the planner cannot start.
 MEMORY_RANGE_MB = (256, 1 << 24)
@@ -88,8 +89,8 @@ def memory_limit(mb: int | None = None) -> int:
 
 def memory_words(mb: int, who: str = "the planner") -> str:
     """What a planner that ran out of memory says: the cap, and how to raise it."""
-    return (f"{who} ran out of memory (the cap is {mb} MB a process; raise it with --max-memory MB "
-            "or GSR_SYM_PLAN_MEMORY)")
+    return (f"{who} ran out of memory (the cap is {mb} MB a process beyond what the planning process started "
+            "with; raise it with --max-memory MB or GSR_SYM_PLAN_MEMORY)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -507,12 +508,26 @@ def _memory_failure(exc: BaseException) -> bool:
                             "out of memory"))
 
 
+def _mapped_bytes() -> int:
+    """This process's address space now (``VmSize``); 0 where /proc does not say."""
+    try:
+        with open("/proc/self/status", "rb") as fh:
+            for line in fh:
+                if line.startswith(b"VmSize:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
+
+
 def _cap_memory(mb: int) -> None:
-    """Cap this process's address space at ``mb`` MB (never above a cap already in force); the
-    processes it starts inherit the cap."""
+    """Cap this process's address space (``RLIMIT_AS``) at what it maps now plus ``mb`` MB, never
+    above a cap already in force; the processes it starts inherit the cap.  Relative to what is
+    mapped: a parent that holds torch (gigabytes of address space reserved) leaves its child the
+    same room as a bare ``gsr-sym plan`` does."""
     import resource
 
-    want = mb << 20
+    want = _mapped_bytes() + (mb << 20)
     try:
         soft, hard = resource.getrlimit(resource.RLIMIT_AS)
         if soft != resource.RLIM_INFINITY and soft < want:
@@ -533,7 +548,8 @@ def run_within(work, seconds: float, *, memory: int | None = None, setup=None):
     """``work()`` in a forked child process that is stopped (with every process it started) when
     ``seconds`` have passed, wherever it is: reading the problem, unified-planning's grounding,
     Fast Downward's translator or its search.  Each process of the child may map at most
-    ``memory`` MB (``RLIMIT_AS``; default :func:`memory_limit`: 4096 MB, or ``GSR_SYM_PLAN_MEMORY``).
+    ``memory`` MB beyond what the child maps once ``setup`` has run (``RLIMIT_AS``; default
+    :func:`memory_limit`: 4096 MB, or ``GSR_SYM_PLAN_MEMORY``).
 
     ``setup()``, when given, runs in the child before the cap (within the deadline): what it
     imports (:func:`warm`: unified-planning) is mapped before the cap is in force, so that no

@@ -471,13 +471,21 @@ def test_the_planning_child_memory_is_capped_and_running_out_is_one_clear_answer
 def test_plan_out_of_memory_is_one_error_line_and_a_bad_cap_is_refused(tmp_path, monkeypatch):
     p = tmp_path / "scene.json"
     p.write_text(json.dumps(SCENE))
+    wide = tmp_path / "wide.json"  # 300,000 cubes on a table: reading it needs more than 256 MB
+    n = 300_000
+    wide.write_text(json.dumps({"nodes": [{"id": "table", "category": "table"}]
+                                + [{"id": f"c{i}", "category": "cube"} for i in range(n)],
+                                "edges": [[f"c{i}", "ontop", "table"] for i in range(n)]}))
 
     def gsr(*argv, env=None):
         return subprocess.run([sys.executable, "-m", "gsr_sym", *map(str, argv)], capture_output=True, text=True,
                               timeout=120, env={**os.environ, **(env or {})})
 
-    r = gsr("plan", p, "--goal", "(inside red_cube_1 red_box)", "--max-memory", "256")
-    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "ran out of memory" in r.stderr, r.stderr
+    r = gsr("plan", wide, "--goal", "(holding c5)", "--max-memory", "256")
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and "ran out of memory (the cap is 256 MB" in r.stderr, \
+        r.stderr
+    r = gsr("plan", p, "--goal", "(inside red_cube_1 red_box)", "--max-memory", "256", "--commands")
+    assert r.returncode == 0 and r.stdout.split() == ["pick", "red_cube_1", "place", "inside", "red_box", "END"]
     assert "Traceback" not in r.stderr and "internal error" not in r.stderr
     for bad in ("nan", "0", "1e3", "²"):
         r = gsr("plan", p, "--goal", "(holding red_cube_1)", "--max-memory", bad)
